@@ -1,0 +1,52 @@
+"""Bearing-capacity curves (paper Fig. 5): force against control current.
+
+For each eccentricity ratio ``e`` (rotor displaced by ``e * g0`` along +x,
+the +x pair axis) and each control current ``i_x`` (``i_y = 0``), the force
+``f_x`` of the NMCM and of the linear law of Eq. 3–4.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from amb_nmcm.force_law import make_force_law
+from amb_nmcm.parameters import AMBParameters
+
+__all__ = ["BearingCapacityCurves", "bearing_capacity_curves"]
+
+
+@dataclass(frozen=True)
+class BearingCapacityCurves:
+    """Force–current curves of both models.
+
+    Attributes
+    ----------
+    control_current_a : ndarray, shape (n,)
+        Control current i_x (A).
+    eccentricity_ratio : ndarray, shape (m,)
+        e = x / g0 (-).
+    nmcm_force_n, linear_force_n : ndarray, shape (m, n)
+        f_x (N) of the NMCM and of the linear law.
+    """
+
+    control_current_a: NDArray[np.float64]
+    eccentricity_ratio: NDArray[np.float64]
+    nmcm_force_n: NDArray[np.float64]
+    linear_force_n: NDArray[np.float64]
+
+
+def bearing_capacity_curves(params: AMBParameters, control_current_a: ArrayLike | None = None,
+                            eccentricity_ratio: ArrayLike = (0.0, 0.2)) -> BearingCapacityCurves:
+    """Capacity curves of a bearing; default currents −3 … 3 A in 61 steps."""
+    current = (np.linspace(-3.0, 3.0, 61) if control_current_a is None
+               else np.asarray(control_current_a, dtype=float).ravel())
+    ratio = np.asarray(eccentricity_ratio, dtype=float).ravel()
+    x = ratio[:, None] * params.air_gap_m
+    curves = {}
+    for model in ("nmcm", "linear"):
+        fx, _ = make_force_law(params, model).forces_many(x, 0.0, current[None, :], 0.0)
+        curves[model] = fx
+    return BearingCapacityCurves(current, ratio, curves["nmcm"], curves["linear"])

@@ -1,0 +1,66 @@
+"""The interface every bearing force law offers, and its rich result.
+
+A force law maps the rotor displacement at the bearing ``(x_m, y_m)`` (m, from
+the bearing centre) and the control currents ``(i_x_a, i_y_a)`` (A) to the
+force on the rotor ``(fx_n, fy_n)`` (N). Positive force points along +x/+y.
+Coil currents of the pairs +x, −x, +y, −y are ``max(0, I_b ± i)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from amb_nmcm.parameters import AMBParameters
+
+__all__ = ["BearingEvaluation", "ForceLaw"]
+
+
+@dataclass(frozen=True)
+class BearingEvaluation:
+    """Force and magnetic state of a bearing at one or many operating points.
+
+    For scalar inputs the forces are 0-d arrays and the per-pair fields have
+    shape (4,); for inputs of shape S they have shapes S and S + (4,).
+
+    Attributes
+    ----------
+    force_x_n, force_y_n : ndarray
+        Force on the rotor (N).
+    coil_currents_a : ndarray
+        Coil currents of the pole pairs +x, −x, +y, −y (A), clipped at 0.
+    gap_flux_density_t : ndarray
+        Gap flux density under the pole faces of each pair (T), the mean over
+        the pair's two poles of μ0·F_g/g (main flux tube).
+    """
+
+    force_x_n: NDArray[np.float64]
+    force_y_n: NDArray[np.float64]
+    coil_currents_a: NDArray[np.float64]
+    gap_flux_density_t: NDArray[np.float64]
+
+
+@runtime_checkable
+class ForceLaw(Protocol):
+    """A bearing force law (NMCM or linearised), see module docstring."""
+
+    model: str
+    parameters: AMBParameters
+
+    def forces(self, x_m: float, y_m: float, i_x_a: float,
+               i_y_a: float) -> tuple[float, float]:
+        """Fast scalar path: (fx_n, fy_n)."""
+        ...
+
+    def forces_many(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
+                    i_y_a: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Vectorised path with numpy broadcasting: (fx_n, fy_n) arrays."""
+        ...
+
+    def evaluate(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
+                 i_y_a: ArrayLike) -> BearingEvaluation:
+        """Forces plus coil currents and gap flux densities."""
+        ...

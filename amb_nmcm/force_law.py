@@ -1,0 +1,87 @@
+"""Choosing a bearing's force law, and linearising any force law.
+
+``make_force_law(params)`` returns the NMCM or the linear law of Eq. 3–4
+according to ``params.model`` (``"nmcm"`` | ``"linear"``), or an explicit
+``model`` argument. ``linearize`` returns (k_i, k_s) of any law by central
+differences, the values reported for each AMB.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from amb_nmcm.errors import OperatingPointError, ParameterError
+from amb_nmcm.force_interface import ForceLaw
+from amb_nmcm.linear_law import LinearForceLaw
+from amb_nmcm.nmcm_law import NMCMForceLaw
+from amb_nmcm.parameters import MODELS, AMBParameters
+
+__all__ = ["linearize", "make_force_law"]
+
+
+def make_force_law(params: AMBParameters, model: str | None = None) -> ForceLaw:
+    """Force law of a bearing.
+
+    Parameters
+    ----------
+    params : AMBParameters
+        Bearing parameters.
+    model : {"nmcm", "linear"}, optional
+        Overrides ``params.model``; the returned law's ``parameters`` then
+        carry this model.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown model name.
+    """
+    if model is not None:
+        if model not in MODELS:
+            raise ParameterError(f"model must be one of {MODELS}, got {model!r}")
+        if model != params.model:
+            params = replace(params, model=model)
+    if params.model == "nmcm":
+        return NMCMForceLaw(params)
+    return LinearForceLaw(params)
+
+
+def linearize(law: ForceLaw, x_m: float = 0.0, y_m: float = 0.0, i_a: float = 0.0,
+              current_step_a: float = 1e-4,
+              displacement_step_m: float | None = None) -> tuple[float, float]:
+    r"""Current and displacement stiffness of a law along x by central differences.
+
+    .. math::
+
+        k_i = \frac{f_x(x, y, i + h) - f_x(x, y, i - h)}{2h}, \qquad
+        k_s = \frac{f_x(x + d, y, i) - f_x(x - d, y, i)}{2d},
+
+    with ``i_y = 0``. ``k_s > 0`` means negative (destabilising) stiffness.
+
+    Parameters
+    ----------
+    law : ForceLaw
+        Any force law.
+    x_m, y_m : float
+        Rotor position (m).
+    i_a : float
+        Control current i_x (A).
+    current_step_a : float
+        h (A).
+    displacement_step_m : float, optional
+        d (m); default ``5e-5 * air_gap_m``.
+
+    Returns
+    -------
+    (k_i, k_s) : tuple of float
+        N/A and N/m.
+    """
+    if displacement_step_m is None:
+        displacement_step_m = 5e-5 * law.parameters.air_gap_m
+    if not current_step_a > 0.0 or not displacement_step_m > 0.0:
+        raise OperatingPointError(
+            f"steps must be > 0, got current_step_a={current_step_a!r}, "
+            f"displacement_step_m={displacement_step_m!r}")
+    h, d = current_step_a, displacement_step_m
+    k_i = (law.forces(x_m, y_m, i_a + h, 0.0)[0] - law.forces(x_m, y_m, i_a - h, 0.0)[0]) / (2 * h)
+    k_s = (law.forces(x_m + d, y_m, i_a, 0.0)[0] - law.forces(x_m - d, y_m, i_a, 0.0)[0]) / (2 * d)
+    return k_i, k_s

@@ -1,0 +1,81 @@
+r"""The linearised bearing law of the paper (Eq. 3–4), same interface as the NMCM.
+
+.. math::
+
+    f_x = k_s x + k_i i_x, \qquad f_y = k_s y + k_i i_y,
+    \qquad
+    k_i = \frac{\mu_0 A_p N^2 I_b \cos\alpha}{g_0^2}, \qquad
+    k_s = \frac{\mu_0 A_p N^2 I_b^2 \cos\alpha}{g_0^3} > 0 .
+
+Sign convention: the paper writes :math:`k_x = -k_s` (Eq. 4), i.e. its
+displacement stiffness is negative ("negative stiffness"); here the force is
+written with :math:`+k_s x`, :math:`k_s > 0`, pulling the rotor toward the
+displacement, which is the same physics. Eq. 4 takes the displacement ``x`` as
+the change of each pole's gap, ignoring its projection ``x cos α`` on the pole
+axis; the exact small-signal stiffness of the ideal magnet is ``k_s cos α``
+(see :func:`amb_nmcm.force_law.linearize` and the tests).
+
+The law ignores leakage, fringing, iron saturation and the clipping of coil
+currents at 0 (Eq. 3 is linear in ``i`` for any ``i``). :meth:`evaluate`
+reports the clipped coil currents and the ideal centred gap flux density
+:math:`B_k = \mu_0 N I_k / (2 g_0)` for output, for comparison with the NMCM.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from amb_nmcm.force_interface import BearingEvaluation
+from amb_nmcm.operating_point import check_operating_point, check_operating_points
+from amb_nmcm.parameters import MU_0, AMBParameters
+
+__all__ = ["LinearForceLaw", "linear_coefficients"]
+
+
+def linear_coefficients(params: AMBParameters) -> tuple[float, float]:
+    """Current and displacement stiffness of Eq. 4: (k_i in N/A, k_s in N/m, > 0)."""
+    base = (MU_0 * params.pole_area_m2 * params.turns_per_pole_pair**2
+            * math.cos(params.pole_half_angle_rad))
+    g0, ib = params.air_gap_m, params.bias_current_a
+    return base * ib / g0**2, base * ib**2 / g0**3
+
+
+class LinearForceLaw:
+    """Linearised law of Eq. 3–4; implements :class:`~amb_nmcm.ForceLaw`."""
+
+    model = "linear"
+
+    def __init__(self, params: AMBParameters) -> None:
+        self.parameters = params
+        self.current_stiffness_n_a, self.displacement_stiffness_n_m = linear_coefficients(params)
+        self._gap_m = params.air_gap_m
+
+    def __repr__(self) -> str:
+        return (f"LinearForceLaw(k_i={self.current_stiffness_n_a:.6g} N/A, "
+                f"k_s={self.displacement_stiffness_n_m:.6g} N/m)")
+
+    def forces(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float) -> tuple[float, float]:
+        """Force (fx_n, fy_n) in N at one operating point."""
+        x, y, ix, iy = check_operating_point(x_m, y_m, i_x_a, i_y_a, self._gap_m)
+        ks, ki = self.displacement_stiffness_n_m, self.current_stiffness_n_a
+        return ks * x + ki * ix, ks * y + ki * iy
+
+    def forces_many(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
+                    i_y_a: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Forces over broadcast arrays."""
+        x, y, ix, iy = check_operating_points(x_m, y_m, i_x_a, i_y_a, self._gap_m)
+        ks, ki = self.displacement_stiffness_n_m, self.current_stiffness_n_a
+        return ks * x + ki * ix, ks * y + ki * iy
+
+    def evaluate(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
+                 i_y_a: ArrayLike) -> BearingEvaluation:
+        """Forces, clipped coil currents (A) and ideal centred gap flux densities (T)."""
+        x, y, ix, iy = check_operating_points(x_m, y_m, i_x_a, i_y_a, self._gap_m)
+        ks, ki = self.displacement_stiffness_n_m, self.current_stiffness_n_a
+        ib = self.parameters.bias_current_a
+        currents = np.maximum(np.stack([ib + ix, ib - ix, ib + iy, ib - iy], axis=-1), 0.0)
+        flux_density = MU_0 * self.parameters.turns_per_pole_pair * currents / (2.0 * self._gap_m)
+        return BearingEvaluation(ks * x + ki * ix, ks * y + ki * iy, currents, flux_density)

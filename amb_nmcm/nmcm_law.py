@@ -1,0 +1,75 @@
+"""The nonlinear magnetic-circuit (NMCM) force law of one bearing.
+
+Physics in :mod:`amb_nmcm.magnetic_circuit` and :mod:`amb_nmcm.permeances`;
+this class validates the inputs and calls the compiled kernels. The constants
+vector is built once at construction; the scalar path allocates nothing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from amb_nmcm.force_interface import BearingEvaluation
+from amb_nmcm.magnetic_circuit import (
+    STATE_SIZE,
+    bearing_forces,
+    bearing_forces_many,
+    bearing_states_many,
+    circuit_constants,
+)
+from amb_nmcm.operating_point import check_operating_point, check_operating_points
+from amb_nmcm.parameters import AMBParameters
+
+__all__ = ["NMCMForceLaw"]
+
+
+class NMCMForceLaw:
+    """NMCM force law (paper §2.1 (a)); implements :class:`~amb_nmcm.ForceLaw`.
+
+    Parameters
+    ----------
+    params : AMBParameters
+        Bearing parameters; the switches ``leakage_enabled``,
+        ``fringing_enabled`` and ``saturation_enabled`` select the physics.
+    """
+
+    model = "nmcm"
+
+    def __init__(self, params: AMBParameters) -> None:
+        self.parameters = params
+        self._constants = circuit_constants(params)
+        self._gap_m = params.air_gap_m
+
+    def __repr__(self) -> str:
+        p = self.parameters
+        return (f"NMCMForceLaw(leakage={p.leakage_enabled}, fringing={p.fringing_enabled}, "
+                f"saturation={p.saturation_enabled})")
+
+    def forces(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float) -> tuple[float, float]:
+        """Force (fx_n, fy_n) in N at one operating point (x, y in m; currents in A)."""
+        x, y, ix, iy = check_operating_point(x_m, y_m, i_x_a, i_y_a, self._gap_m)
+        return bearing_forces(x, y, ix, iy, self._constants)
+
+    def forces_many(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
+                    i_y_a: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Forces over broadcast arrays (any shape, e.g. (steps, bearings))."""
+        x, y, ix, iy = check_operating_points(x_m, y_m, i_x_a, i_y_a, self._gap_m)
+        fx, fy = np.empty(x.shape), np.empty(x.shape)
+        bearing_forces_many(x.ravel(), y.ravel(), ix.ravel(), iy.ravel(), self._constants,
+                            fx.reshape(-1), fy.reshape(-1))
+        return fx, fy
+
+    def evaluate(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
+                 i_y_a: ArrayLike) -> BearingEvaluation:
+        """Forces, coil currents (A) and pole-pair gap flux densities (T)."""
+        x, y, ix, iy = check_operating_points(x_m, y_m, i_x_a, i_y_a, self._gap_m)
+        out = np.empty((x.size, STATE_SIZE))
+        bearing_states_many(x.ravel(), y.ravel(), ix.ravel(), iy.ravel(), self._constants, out)
+        shape = x.shape
+        return BearingEvaluation(
+            force_x_n=out[:, 0].reshape(shape),
+            force_y_n=out[:, 1].reshape(shape),
+            coil_currents_a=out[:, 2:6].reshape(shape + (4,)),
+            gap_flux_density_t=out[:, 6:10].reshape(shape + (4,)),
+        )

@@ -1,0 +1,212 @@
+"""Transient response of the dual rotor: Newmark + unbalance + rotor angles, step by step.
+
+:class:`DualRotorStepper` advances the assembled :class:`RotorSystem` by one fixed
+step ``h`` per call of :meth:`DualRotorStepper.advance`, given the AMB forces of the
+step and the rotor speeds at the end of the step.
+
+Rotor angles: over a step the speed is taken as linear from omega_n to
+omega_{n+1}, so the angle is integrated exactly by the trapezoid
+``phi_{n+1} = phi_n + h (omega_n + omega_{n+1}) / 2`` and the angular acceleration is
+``(omega_{n+1} - omega_n) / h``. While a speed stays constant the angle is computed
+from the step counter, ``phi = phi_k + omega (n - k) h`` from the step k of the last
+speed change, so no round-off accumulates at constant speed.
+
+The velocity matrix ``C + omega_i G_inner + omega_o G_outer`` uses the end-of-step
+speeds, and the step operator is rebuilt only when a speed differs from the one it
+was built with by more than ``speed_tolerance_rad_s`` (default 0: any change).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rotor_fe.assembly import RotorSystem
+from rotor_fe.newmark import DEFAULT_BETA, DEFAULT_GAMMA, NewmarkIntegrator
+
+__all__ = ["DualRotorStepper", "RotorAngle"]
+
+_TWO_PI = 2.0 * math.pi
+
+
+class RotorAngle:
+    """Angle of one rotor (rad) from its signed speed, integrated without drift.
+
+    Parameters
+    ----------
+    step_s : float
+        Step h (s).
+    angle0_rad, omega0_rad_s : float
+        Angle and speed at step 0.
+    """
+
+    def __init__(self, step_s: float, angle0_rad: float = 0.0, omega0_rad_s: float = 0.0) -> None:
+        self._h = step_s
+        self._anchor_step = 0
+        self._anchor_angle = math.fmod(angle0_rad, _TWO_PI)
+        self.omega_rad_s = float(omega0_rad_s)
+        self.alpha_rad_s2 = 0.0
+        self.angle_rad = self._anchor_angle
+
+    def advance(self, step: int, omega_rad_s: float) -> float:
+        """Angle at step ``step`` (= previous step + 1) for end-of-step speed (rad/s)."""
+        h = self._h
+        if omega_rad_s != self.omega_rad_s:
+            # speed changes over this step: new anchor at the step's end (trapezoid)
+            self._anchor_angle = math.fmod(
+                self.angle_rad + 0.5 * h * (self.omega_rad_s + omega_rad_s), _TWO_PI
+            )
+            self._anchor_step = step
+            self.alpha_rad_s2 = (omega_rad_s - self.omega_rad_s) / h
+            self.omega_rad_s = omega_rad_s
+            self.angle_rad = self._anchor_angle
+        else:
+            self.alpha_rad_s2 = 0.0
+            n = step - self._anchor_step
+            if n >= 100_000:  # re-anchor now and then to keep the angle small
+                self._anchor_angle = math.fmod(self._anchor_angle + omega_rad_s * n * h, _TWO_PI)
+                self._anchor_step = step
+                n = 0
+            self.angle_rad = self._anchor_angle + omega_rad_s * n * h
+        return self.angle_rad
+
+
+class DualRotorStepper:
+    """One-step-at-a-time transient solver of the dual rotor.
+
+    Parameters
+    ----------
+    system : RotorSystem
+        Assembled model.
+    step_s : float
+        Fixed step h (s).
+    output_nodes : sequence of int
+        Model nodes whose (x, y) displacements :meth:`advance` returns, in order
+        ``[x_n1, y_n1, x_n2, ...]`` (m). Default: the AMB nodes.
+    omega_inner0_rad_s, omega_outer0_rad_s : float
+        Signed speeds at t0 (rad/s).
+    angle_inner0_rad, angle_outer0_rad : float
+        Rotor angles at t0 (rad).
+    gamma, beta : float
+        Newmark parameters.
+    speed_tolerance_rad_s : float
+        Rebuild the step operator when a speed moved more than this from the speed it
+        was built with (rad/s); 0 = on every change.
+
+    Notes
+    -----
+    The initial state is the centred rotor at rest relative to the bearings
+    (q = v = 0) with the acceleration consistent with the unbalance force at t0.
+    """
+
+    def __init__(
+        self,
+        system: RotorSystem,
+        step_s: float,
+        output_nodes: Sequence[int] | None = None,
+        omega_inner0_rad_s: float = 0.0,
+        omega_outer0_rad_s: float = 0.0,
+        angle_inner0_rad: float = 0.0,
+        angle_outer0_rad: float = 0.0,
+        gamma: float = DEFAULT_GAMMA,
+        beta: float = DEFAULT_BETA,
+        speed_tolerance_rad_s: float = 0.0,
+    ) -> None:
+        if not math.isfinite(speed_tolerance_rad_s) or speed_tolerance_rad_s < 0.0:
+            raise ValueError(
+                f"speed_tolerance_rad_s must be a finite number >= 0, got {speed_tolerance_rad_s!r}"
+            )
+        for name, value in (
+            ("omega_inner0_rad_s", omega_inner0_rad_s),
+            ("omega_outer0_rad_s", omega_outer0_rad_s),
+            ("angle_inner0_rad", angle_inner0_rad),
+            ("angle_outer0_rad", angle_outer0_rad),
+        ):
+            if not math.isfinite(value):
+                raise ValueError(f"{name} must be finite, got {value!r}")
+        self.system = system
+        self.step_s = float(step_s)
+        self.speed_tolerance_rad_s = float(speed_tolerance_rad_s)
+        nodes = tuple(system.model.amb_nodes if output_nodes is None else output_nodes)
+        self.output_nodes = nodes
+        self._out_dofs = np.array([d for n in nodes for d in system.translation_dofs(n)], np.intp)
+        self._amb_dofs = np.array(
+            [d for n in system.model.amb_nodes for d in system.translation_dofs(n)], np.intp
+        )
+        self._amb_slices = [
+            (slice(int(d), int(d) + 2), slice(2 * k, 2 * k + 2))
+            for k, d in enumerate(self._amb_dofs[::2])
+        ]
+        self.output = np.zeros(len(self._out_dofs))
+        self._force = np.zeros(system.n_dof)
+        self.inner = RotorAngle(step_s, angle_inner0_rad, omega_inner0_rad_s)
+        self.outer = RotorAngle(step_s, angle_outer0_rad, omega_outer0_rad_s)
+        self._built_speeds = (float(omega_inner0_rad_s), float(omega_outer0_rad_s))
+        self.integrator = NewmarkIntegrator(
+            system.M, system.K, system.velocity_matrix(*self._built_speeds), step_s, gamma, beta
+        )
+        f0 = system.unbalance_force(
+            self.inner.angle_rad, self.outer.angle_rad, omega_inner0_rad_s, omega_outer0_rad_s
+        )
+        n = system.n_dof
+        self.integrator.initialise(np.zeros(n), np.zeros(n), f0)
+
+    @property
+    def step_count(self) -> int:
+        """Steps taken; the time is ``t0 + step_count * step_s``."""
+        return self.integrator.step_count
+
+    @property
+    def factorisation_count(self) -> int:
+        """Times the Newmark step operator was built."""
+        return self.integrator.factorisation_count
+
+    def advance(
+        self,
+        amb_forces: NDArray[np.float64],
+        omega_inner_rad_s: float,
+        omega_outer_rad_s: float,
+        external_force: NDArray[np.float64] | None = None,
+    ) -> NDArray[np.float64]:
+        """Advance one step and return the output displacements (m).
+
+        Parameters
+        ----------
+        amb_forces : ndarray (6,)
+            ``[fx_amb1, fy_amb1, fx_amb2, fy_amb2, fx_amb3, fy_amb3]`` (N) on the rotor
+            at ``model.amb_nodes``, held over the step.
+        omega_inner_rad_s, omega_outer_rad_s : float
+            Signed speeds at the end of the step (rad/s).
+        external_force : ndarray (n_dof,), optional
+            Further generalised force (N...), e.g. a ramped disk load.
+
+        Returns
+        -------
+        ndarray
+            :attr:`output` (a preallocated buffer, overwritten by the next call):
+            x, y of the output nodes at the end of the step (m).
+        """
+        k = self.integrator.step_count + 1
+        wi, wo = float(omega_inner_rad_s), float(omega_outer_rad_s)
+        if not (math.isfinite(wi) and math.isfinite(wo)):
+            raise ValueError(f"speeds must be finite, got omega_inner={wi!r}, omega_outer={wo!r}")
+        phi_i = self.inner.advance(k, wi)
+        phi_o = self.outer.advance(k, wo)
+        bi, bo = self._built_speeds
+        tol = self.speed_tolerance_rad_s
+        if abs(wi - bi) > tol or abs(wo - bo) > tol:
+            self.integrator.set_velocity_matrix(self.system.velocity_matrix(wi, wo))
+            self._built_speeds = (wi, wo)
+        f = self.system.unbalance_force(
+            phi_i, phi_o, wi, wo, self.inner.alpha_rad_s2, self.outer.alpha_rad_s2, out=self._force
+        )
+        for dofs, forces in self._amb_slices:
+            f[dofs] += amb_forces[forces]
+        if external_force is not None:
+            f += external_force
+        self.integrator.step(f)
+        np.take(self.integrator.q, self._out_dofs, out=self.output)
+        return self.output

@@ -1,0 +1,105 @@
+"""The ``msds`` command.
+
+``msds physics [MODEL] [--out DIR]``
+    The physics-core report of a model file (default: the reference MSDS): modes,
+    closed-loop stability, AMB force laws, a monolithic linear run against the
+    frequency-domain steady state. Files go to DIR (default ``out/physics``).
+``msds modes [MODEL] [--json]``
+    Damped natural frequencies at standstill with linear supports at the AMB nodes.
+
+Bad input (a model file with an unknown key, a wrong type, a value out of range)
+ends with one line naming the file and the field, and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from scenarios.model_file import ModelFileError, load_model
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="msds", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    phys = sub.add_parser("physics", help="physics-core report of a model")
+    phys.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
+    phys.add_argument("--out", type=Path, default=Path("out/physics"), help="output folder")
+    modes = sub.add_parser("modes", help="natural frequencies at standstill")
+    modes.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
+    modes.add_argument("--json", action="store_true", help="print JSON")
+    modes.add_argument("--support-stiffness", type=float, default=2.0e5,
+                       help="stiffness at each AMB node (N/m), default 2e5")
+    modes.add_argument("--support-damping", type=float, default=300.0,
+                       help="damping at each AMB node (N s/m), default 300")
+    modes.add_argument("--count", type=int, default=8, help="modes to list, default 8")
+    return parser
+
+
+def _modes(args: argparse.Namespace) -> int:
+    from rotor_fe.assembly import assemble
+    from rotor_fe.modal import modal_analysis
+
+    model = load_model(args.model)
+    result = modal_analysis(assemble(model.rotor), 0.0, model.operation.speed_ratio,
+                            args.support_stiffness, args.support_damping)
+    rows = list(zip(result.frequencies_hz, result.damping_ratios, result.whirl, strict=True))
+    rows = rows[: args.count]
+    if args.json:
+        print(json.dumps([{"frequency_hz": float(f), "damping_ratio": float(z), "whirl": w}
+                          for f, z, w in rows], indent=2))
+        return 0
+    print(f"standstill, {args.support_stiffness:g} N/m and {args.support_damping:g} N s/m "
+          "at the AMB nodes")
+    print(f"{'mode':>4} {'f_d (Hz)':>10} {'zeta':>8}  whirl")
+    for k, (f, z, w) in enumerate(rows, 1):
+        print(f"{k:>4} {f:>10.3f} {z:>8.4f}  {w}")
+    return 0
+
+
+def _physics(args: argparse.Namespace) -> int:
+    from scenarios.physics_report import write_physics_report
+
+    model = load_model(args.model)
+    t0 = time.perf_counter()
+    summary = write_physics_report(model, args.out)
+    u = summary["unbalance"]
+    disk1 = str(model.rotor.disk("disk1").node)
+    p = u["probes"][disk1]
+    st = summary["stability"]
+    amb = summary["amb"]
+    print(f"model: {model.source}")
+    print("modes at standstill (Hz): "
+          + ", ".join(f"{m['frequency_hz']:.2f}" for m in summary["modes"]["modes"]))
+    print(f"closed loop 100-400 rad/s: continuous stable={st['continuous']['stable']}, "
+          f"sampled (h={st['sampled']['step_s']:g} s) stable={st['sampled']['explicit']['stable']}")
+    eq4, nmcm = amb["eq4"], amb["nmcm"]
+    print(f"AMB at centre: Eq.4 k_i={eq4['k_i_n_a']:.2f} N/A k_s={eq4['k_s_n_m']:.4g} N/m; "
+          f"NMCM k_i={nmcm['k_i_n_a']:.2f} N/A k_s={nmcm['k_s_n_m']:.4g} N/m")
+    td, fd = p["time_domain_m"], p["sampled_pid"]
+    print(f"disk 1 at {u['omega_inner_rad_s']:g} rad/s: time domain x_fi={td['x_fi']:.4g} m, "
+          f"x_fo={td['x_fo']:.4g} m; frequency domain (sampled PID) "
+          f"x_fi={fd['x_fi']:.4g} m, x_fo={fd['x_fo']:.4g} m")
+    print(f"wrote {args.out}/: modes.json stability.json amb.json unbalance.json "
+          "capacity_curves.csv capacity_curves.png campbell.png disk1_time_history.png "
+          f"({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``msds`` console command."""
+    args = _parser().parse_args(argv)
+    try:
+        return {"physics": _physics, "modes": _modes}[args.command](args)
+    except ModelFileError as exc:
+        print(f"msds: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,113 @@
+r"""Amplitudes at known frequencies: joint least-squares fit of sines.
+
+A response made of the rotation frequencies f_i, f_o and their combinations
+:math:`m f_o \pm n f_i` is fitted, over a settled window, by
+
+.. math::
+
+    x(t) \approx c_0 + \sum_k a_k \cos(2 \pi f_k t) + b_k \sin(2 \pi f_k t),
+
+all frequencies at once (``numpy.linalg.lstsq``). Unlike FFT peak picking this has
+no scalloping loss when a frequency falls between bins, and it separates close
+components as long as the window is longer than the inverse of their spacing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["CombinationFrequency", "combination_frequencies", "fit_harmonics"]
+
+
+def fit_harmonics(
+    t_s: np.ndarray, x: np.ndarray, frequencies_hz: np.ndarray, include_mean: bool = True
+) -> tuple[np.ndarray, float]:
+    """Complex amplitudes X_k such that x(t) ~ mean + sum Re(X_k e^{j 2 pi f_k t}).
+
+    Parameters
+    ----------
+    t_s : ndarray
+        Sample times (s).
+    x : ndarray
+        Samples, same length.
+    frequencies_hz : ndarray
+        Known frequencies (Hz), > 0 and distinct.
+    include_mean : bool
+        Fit a constant too.
+
+    Returns
+    -------
+    amplitudes : ndarray of complex
+        X_k (same unit as x); ``abs`` is the amplitude of the sine at f_k.
+    mean : float
+        The fitted constant (0 when not fitted).
+    """
+    t = np.asarray(t_s, dtype=float)
+    y = np.asarray(x, dtype=float)
+    f = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
+    if t.shape != y.shape or t.ndim != 1:
+        raise ValueError(f"t_s and x must be 1-D of equal length, got {t.shape} and {y.shape}")
+    if np.any(f <= 0.0) or np.unique(f).size != f.size:
+        raise ValueError(f"frequencies_hz must be positive and distinct, got {f}")
+    phase = 2.0 * np.pi * np.outer(t - t[0], f)
+    columns = [np.cos(phase), np.sin(phase)]
+    if include_mean:
+        columns.append(np.ones((t.size, 1)))
+    basis = np.hstack(columns)
+    coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
+    n = f.size
+    # referred back to t = 0: x = a cos(w (t - t0)) + b sin(w (t - t0))
+    amplitudes = (coef[:n] - 1j * coef[n : 2 * n]) * np.exp(-2j * np.pi * f * t[0])
+    mean = float(coef[2 * n]) if include_mean else 0.0
+    return amplitudes, mean
+
+
+@dataclass(frozen=True)
+class CombinationFrequency:
+    """A frequency m f_o + n f_i with its label (n may be negative)."""
+
+    m: int
+    n: int
+    frequency_hz: float
+
+    @property
+    def label(self) -> str:
+        """E.g. ``f_i``, ``2f_o``, ``f_o-f_i``, ``2f_o+f_i``."""
+        parts = []
+        for k, name in ((self.m, "f_o"), (self.n, "f_i")):
+            if k == 0:
+                continue
+            mag = "" if abs(k) == 1 else str(abs(k))
+            sign = "-" if k < 0 else ("+" if parts else "")
+            parts.append(f"{sign}{mag}{name}")
+        return "".join(parts)
+
+
+def combination_frequencies(
+    f_inner_hz: float, f_outer_hz: float, max_order: int = 2, min_separation_hz: float = 0.5
+) -> list[CombinationFrequency]:
+    """Distinct positive frequencies |m| f_o + n f_i with |m| + |n| <= ``max_order``.
+
+    Frequencies closer than ``min_separation_hz`` to one already listed (lower order
+    first) are dropped, so the list can be fitted jointly.
+    """
+    if f_inner_hz <= 0 or f_outer_hz <= 0:
+        raise ValueError(
+            f"f_inner_hz and f_outer_hz must be > 0, got {f_inner_hz!r}, {f_outer_hz!r}"
+        )
+    found: list[CombinationFrequency] = []
+    for order in range(1, max_order + 1):
+        for m in range(0, order + 1):
+            n_abs = order - m
+            for n in {n_abs, -n_abs}:
+                f = m * f_outer_hz + n * f_inner_hz
+                if m == 0 and n < 0:
+                    continue
+                if f <= min_separation_hz:
+                    continue
+                if any(abs(f - c.frequency_hz) < min_separation_hz for c in found):
+                    continue
+                found.append(CombinationFrequency(m, n, f))
+    return sorted(found, key=lambda c: c.frequency_hz)

@@ -1,0 +1,26 @@
+"""Fixtures shared by the test packages: the reference model and its assembled rotor."""
+
+import pytest
+
+from rotor_fe.assembly import assemble
+from scenarios.model_file import load_model
+
+
+@pytest.fixture(scope="session")
+def reference_model():
+    """The shipped reference MSDS model."""
+    return load_model()
+
+
+@pytest.fixture(scope="session")
+def reference_system(reference_model):
+    """The reference rotor assembled with the paper's 9-node mesh."""
+    return assemble(reference_model.rotor)
+
+
+@pytest.fixture(scope="session")
+def eq4_gains(reference_model):
+    """(k_i, k_s) of Eq. 4 for the reference AMB (N/A, N/m)."""
+    from amb_nmcm.linear_law import linear_coefficients
+
+    return linear_coefficients(reference_model.amb)
