@@ -34,6 +34,7 @@ from rotor_fe.assembly import RotorSystem
 
 __all__ = [
     "ClosedLoopStability",
+    "ConventionalMSDS",
     "UnbalanceResponse",
     "closed_loop_state_space",
     "pid_transfer",
@@ -41,6 +42,44 @@ __all__ = [
     "stability_over_speed",
     "unbalance_response",
 ]
+
+
+@dataclass(frozen=True)
+class ConventionalMSDS:
+    """The linear loop: FE rotor, linearized AMBs (Eq. 3-4), one PID per AMB axis.
+
+    Parameters
+    ----------
+    system : RotorSystem
+        Assembled FE rotor.
+    amb_nodes : tuple of int
+        Model nodes of the AMBs; the sensors are collocated.
+    pid : PIDParameters
+        Controller, the same on every axis.
+    current_stiffness_n_a : float
+        k_i (N/A).
+    displacement_stiffness_n_m : float
+        k_s (N/m), positive = negative stiffness.
+    speed_ratio : float
+        r_s = omega_o / omega_i (-).
+    """
+
+    system: RotorSystem
+    amb_nodes: tuple[int, ...]
+    pid: PIDParameters
+    current_stiffness_n_a: float
+    displacement_stiffness_n_m: float
+    speed_ratio: float = 1.2
+
+    @property
+    def input_matrix(self) -> np.ndarray:
+        """B (n_dof, 2 n_amb): AMB forces onto the DOFs; B^T reads the sensors."""
+        return self.system.force_input_matrix(self.amb_nodes)
+
+    def velocity_matrix(self, omega_inner_rad_s: float) -> np.ndarray:
+        """C + omega_i G_i + omega_o G_o at this inner speed (N s/m...)."""
+        return self.system.velocity_matrix(omega_inner_rad_s,
+                                           self.speed_ratio * omega_inner_rad_s)
 
 
 def pid_transfer(params: PIDParameters, s: complex | np.ndarray) -> complex | np.ndarray:
@@ -70,18 +109,9 @@ def sampled_pid_transfer(
     return complex(pid_transfer(params, 1j * warped) * hold)
 
 
-def _velocity_matrix(system: RotorSystem, omega_inner: float, omega_outer: float) -> np.ndarray:
-    return system.C + omega_inner * system.G_inner + omega_outer * system.G_outer
-
-
 def closed_loop_state_space(
-    system: RotorSystem,
-    amb_nodes: tuple[int, ...],
+    loop: ConventionalMSDS,
     omega_inner_rad_s: float,
-    speed_ratio: float,
-    pid: PIDParameters,
-    current_stiffness_n_a: float,
-    displacement_stiffness_n_m: float,
 ) -> control.StateSpace:
     r"""First-order closed-loop model, input: external force on every DOF (N).
 
@@ -91,34 +121,25 @@ def closed_loop_state_space(
 
     Parameters
     ----------
-    system : RotorSystem
-        Assembled FE rotor.
-    amb_nodes : tuple of int
-        Model nodes of the AMBs (the sensors are collocated).
+    loop : ConventionalMSDS
+        Rotor, AMB gains and controller.
     omega_inner_rad_s : float
         Inner rotor speed (rad/s).
-    speed_ratio : float
-        omega_o / omega_i (-).
-    pid : PIDParameters
-        Controller (the same on every axis).
-    current_stiffness_n_a : float
-        k_i (N/A).
-    displacement_stiffness_n_m : float
-        k_s (N/m), positive = negative stiffness.
 
     Returns
     -------
     control.StateSpace
         Outputs: all DOFs q (m) followed by the control currents (A).
     """
+    system, pid = loop.system, loop.pid
     n = system.n_dof
-    B = system.force_input_matrix(amb_nodes)
+    B = loop.input_matrix
     m = B.shape[1]
     Minv = np.linalg.inv(system.M)
-    D = _velocity_matrix(system, omega_inner_rad_s, speed_ratio * omega_inner_rad_s)
-    Ks = system.K - displacement_stiffness_n_m * (B @ B.T)
+    D = loop.velocity_matrix(omega_inner_rad_s)
+    Ks = system.K - loop.displacement_stiffness_n_m * (B @ B.T)
     tau = pid.derivative_filter_time_constant_s
-    a_s, a_a, k_i = pid.sensor_gain_v_m, pid.amplifier_gain_a_v, current_stiffness_n_a
+    a_s, a_a, k_i = pid.sensor_gain_v_m, pid.amplifier_gain_a_v, loop.current_stiffness_n_a
     # e = -A_s B^T q ; i = A_a [ (Kp + Kd/tau) e + Ki xi - (Kd/tau) w ]
     e_q = -a_s * B.T
     i_q = a_a * (pid.kp + pid.kd_s / tau) * e_q
@@ -172,23 +193,14 @@ class ClosedLoopStability:
 
 
 def stability_over_speed(
-    system: RotorSystem,
-    amb_nodes: tuple[int, ...],
+    loop: ConventionalMSDS,
     omega_inner_rad_s: np.ndarray,
-    speed_ratio: float,
-    pid: PIDParameters,
-    current_stiffness_n_a: float,
-    displacement_stiffness_n_m: float,
 ) -> ClosedLoopStability:
     """Closed-loop eigenvalues over speed (see :func:`closed_loop_state_space`)."""
     omegas = np.asarray(omega_inner_rad_s, dtype=float)
     max_re, zeta_min, f_min = (np.empty(omegas.size) for _ in range(3))
     for k, w in enumerate(omegas):
-        sys = closed_loop_state_space(
-            system, amb_nodes, w, speed_ratio, pid,
-            current_stiffness_n_a, displacement_stiffness_n_m,
-        )
-        poles = sys.poles()
+        poles = closed_loop_state_space(loop, w).poles()
         max_re[k] = poles.real.max()
         osc = poles[poles.imag > 1e-6]
         zeta = -osc.real / np.abs(osc)
@@ -234,13 +246,8 @@ class UnbalanceResponse:
 
 
 def unbalance_response(
-    system: RotorSystem,
-    amb_nodes: tuple[int, ...],
+    loop: ConventionalMSDS,
     omega_inner_rad_s: float,
-    speed_ratio: float,
-    pid: PIDParameters,
-    current_stiffness_n_a: float,
-    displacement_stiffness_n_m: float,
     sample_time_s: float | None = None,
 ) -> UnbalanceResponse:
     r"""Exact linear steady state under the unbalance harmonics.
@@ -258,11 +265,12 @@ def unbalance_response(
     (:func:`sampled_pid_transfer`) instead of the continuous one: the steady state of
     the sampled loop that time-domain runs compute.
     """
+    system, pid = loop.system, loop.pid
     w_i = omega_inner_rad_s
-    w_o = speed_ratio * omega_inner_rad_s
-    B = system.force_input_matrix(amb_nodes)
-    D = _velocity_matrix(system, w_i, w_o)
-    base = system.K - displacement_stiffness_n_m * (B @ B.T)
+    w_o = loop.speed_ratio * omega_inner_rad_s
+    B = loop.input_matrix
+    D = loop.velocity_matrix(w_i)
+    base = system.K - loop.displacement_stiffness_n_m * (B @ B.T)
     f_inner, f_outer = system.unbalance_phasors()
     out = []
     for w, f in ((w_i, f_inner * w_i**2), (w_o, f_outer * w_o**2)):
@@ -274,7 +282,7 @@ def unbalance_response(
             g = pid_transfer(pid, 1j * w)
         else:
             g = sampled_pid_transfer(pid, w, sample_time_s)
-        Z = base - w**2 * system.M + 1j * w * D + current_stiffness_n_a * g * (B @ B.T)
+        Z = base - w**2 * system.M + 1j * w * D + loop.current_stiffness_n_a * g * (B @ B.T)
         x = np.linalg.solve(Z, f.astype(complex))
         out.append((abs(w) / (2 * np.pi), x, -g * (B.T @ x)))
     (fi, xi, ii), (fo, xo, io) = out

@@ -27,9 +27,8 @@ from typing import Literal
 
 import numpy as np
 
-from controller.parameters import PIDParameters
+from controller.closed_loop import ConventionalMSDS
 from controller.pid import PIDCoefficients
-from rotor_fe.assembly import RotorSystem
 from rotor_fe.newmark import DEFAULT_BETA, DEFAULT_GAMMA, NewmarkIntegrator
 
 __all__ = ["SampledLoopStability", "sampled_loop_stability"]
@@ -60,13 +59,8 @@ class SampledLoopStability:
 
 
 def sampled_loop_stability(
-    system: RotorSystem,
-    amb_nodes: tuple[int, ...],
+    loop: ConventionalMSDS,
     omega_inner_rad_s: float,
-    speed_ratio: float,
-    pid: PIDParameters,
-    current_stiffness_n_a: float,
-    displacement_stiffness_n_m: float,
     step_s: float,
     gamma: float = DEFAULT_GAMMA,
     beta: float = DEFAULT_BETA,
@@ -76,16 +70,10 @@ def sampled_loop_stability(
 
     Parameters
     ----------
-    system : RotorSystem
-        Assembled rotor.
-    amb_nodes : tuple of int
-        AMB (and collocated sensor) model nodes.
-    omega_inner_rad_s, speed_ratio : float
-        Speeds (rad/s, -).
-    pid : PIDParameters
-        Controller, sampled at ``step_s``.
-    current_stiffness_n_a, displacement_stiffness_n_m : float
-        k_i (N/A), k_s (N/m).
+    loop : ConventionalMSDS
+        Rotor, AMB gains and controller (sampled at ``step_s``).
+    omega_inner_rad_s : float
+        Inner rotor speed (rad/s).
     step_s : float
         Step and sample time h (s).
     gamma, beta : float
@@ -95,15 +83,16 @@ def sampled_loop_stability(
     """
     if coupling not in ("tight", "explicit"):
         raise ValueError(f"coupling must be 'tight' or 'explicit', got {coupling!r}")
+    system, k_s = loop.system, loop.displacement_stiffness_n_m
     n = system.n_dof
-    B = system.force_input_matrix(amb_nodes)
+    B = loop.input_matrix
     m = B.shape[1]
     BBt = B @ B.T
-    K = system.K - displacement_stiffness_n_m * BBt if coupling == "tight" else system.K
-    D = system.velocity_matrix(omega_inner_rad_s, speed_ratio * omega_inner_rad_s)
+    K = system.K - k_s * BBt if coupling == "tight" else system.K
+    D = loop.velocity_matrix(omega_inner_rad_s)
     Phi, Gamma = NewmarkIntegrator(M=system.M, K=K, velocity_matrix=D, step_s=step_s,
                                    gamma=gamma, beta=beta).step_operator
-    c = PIDCoefficients.from_parameters(pid, step_s)
+    c = PIDCoefficients.from_parameters(loop.pid, step_s)
     nx = 3 * n
     E = np.zeros((m, nx))
     E[:, :n] = -c.sensor_gain_v_m * B.T  # e_k = E x_k
@@ -115,9 +104,9 @@ def sampled_loop_stability(
     e_row = np.hstack([E, 0 * eye, 0 * eye, 0 * eye])
     kp_row = np.hstack([c.kp * E, np.zeros((m, 3 * m))])
     i_row = c.amplifier_gain_a_v * (kp_row + I_row + D_row)  # i_k
-    force = current_stiffness_n_a * B @ i_row  # f_k on the DOFs
+    force = loop.current_stiffness_n_a * B @ i_row  # f_k on the DOFs
     if coupling == "explicit":
-        force[:, :n] += displacement_stiffness_n_m * BBt
+        force[:, :n] += k_s * BBt
     x_row = np.hstack([Phi, np.zeros((nx, 3 * m))]) + Gamma @ force
     A = np.vstack([x_row, I_row, D_row, e_row])
     lam = np.linalg.eigvals(A)

@@ -22,8 +22,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from amb_nmcm.linear_law import linear_coefficients
 from amb_nmcm.parameters import AMBParameters
+from controller.closed_loop import ConventionalMSDS
 from controller.parameters import PIDParameters
+from rotor_fe.assembly import RotorSystem, assemble
 from rotor_fe.parameters import OperatingPoint, RotorModel, Shaft
 
 __all__ = ["DEFAULT_MODEL_FILE", "MSDSModel", "ModelFileError", "build_record", "load_model"]
@@ -44,6 +47,21 @@ class MSDSModel:
     controller: PIDParameters
     operation: OperatingPoint
     source: str = "<memory>"
+
+    def conventional_loop(self, system: RotorSystem | None = None) -> ConventionalMSDS:
+        """The conventional MSDS of this model: Eq. 4 gains of ``amb``, its PID and r_s.
+
+        ``system`` is the assembled rotor if the caller has it already.
+        """
+        k_i, k_s = linear_coefficients(self.amb)
+        return ConventionalMSDS(
+            system=assemble(self.rotor) if system is None else system,
+            amb_nodes=tuple(self.rotor.amb_nodes),
+            pid=self.controller,
+            current_stiffness_n_a=k_i,
+            displacement_stiffness_n_m=k_s,
+            speed_ratio=self.operation.speed_ratio,
+        )
 
 
 def _type_name(tp: Any) -> str:

@@ -20,13 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from controller.closed_loop import ConventionalMSDS
 from controller.pid import DiscretePID
-from rotor_fe.assembly import RotorSystem
 from rotor_fe.loads import DiskLoad
 from rotor_fe.newmark import DEFAULT_BETA, DEFAULT_GAMMA
-from rotor_fe.parameters import OperatingPoint
 from rotor_fe.transient import DualRotorStepper
-from scenarios.model_file import MSDSModel
 
 __all__ = ["MonolithicResult", "MonolithicSettings", "run_conventional_monolithic"]
 
@@ -94,11 +92,8 @@ class MonolithicResult:
 
 
 def run_conventional_monolithic(
-    model: MSDSModel,
-    system: RotorSystem,
-    operation: OperatingPoint,
-    current_stiffness_n_a: float,
-    displacement_stiffness_n_m: float,
+    loop: ConventionalMSDS,
+    omega_inner_rad_s: float,
     settings: MonolithicSettings,
     load: DiskLoad | None = None,
     probe_nodes: tuple[int, ...] | None = None,
@@ -107,37 +102,35 @@ def run_conventional_monolithic(
 
     Parameters
     ----------
-    model : MSDSModel
-        Controller and AMB nodes come from here.
-    system : RotorSystem
-        Assembled rotor of ``model.rotor``.
-    operation : OperatingPoint
-        Speeds.
-    current_stiffness_n_a, displacement_stiffness_n_m : float
-        k_i (N/A) and k_s (N/m, positive = negative stiffness) of every AMB axis.
+    loop : ConventionalMSDS
+        Rotor, AMB gains k_i and k_s (every axis), controller, speed ratio.
+    omega_inner_rad_s : float
+        Inner rotor speed (rad/s), constant.
     settings : MonolithicSettings
         Step, stop time, recording.
     load : DiskLoad, optional
         Ramped disk load.
     probe_nodes : tuple of int, optional
-        Nodes to record (default: every model node).
+        Nodes to record (default: every model node, 1..n).
 
     Returns
     -------
     MonolithicResult
     """
-    amb_nodes = tuple(model.rotor.amb_nodes)
-    probes = tuple(range(1, model.rotor.n_model_nodes + 1)) if probe_nodes is None else probe_nodes
-    B = system.force_input_matrix(amb_nodes)
-    tight = dataclasses.replace(system, K=system.K - displacement_stiffness_n_m * (B @ B.T))
-    wi, wo = operation.omega_inner_rad_s, operation.omega_outer_rad_s
+    system = loop.system
+    amb_nodes = tuple(loop.amb_nodes)
+    n_nodes = system.model.n_model_nodes
+    probes = tuple(range(1, n_nodes + 1)) if probe_nodes is None else tuple(probe_nodes)
+    B = loop.input_matrix
+    tight = dataclasses.replace(system, K=system.K - loop.displacement_stiffness_n_m * (B @ B.T))
+    wi, wo = omega_inner_rad_s, loop.speed_ratio * omega_inner_rad_s
     h = settings.step_s
     stepper = DualRotorStepper(
         tight, h, output_nodes=amb_nodes + probes,
         omega_inner0_rad_s=wi, omega_outer0_rad_s=wo,
         gamma=settings.gamma, beta=settings.beta,
     )
-    pid = DiscretePID(model.controller, h, n_axes=2 * len(amb_nodes))
+    pid = DiscretePID(loop.pid, h, n_axes=2 * len(amb_nodes))
     n_amb = 2 * len(amb_nodes)
     n_rec = settings.n_steps // settings.record_every + 1
     t_rec = np.empty(n_rec)
@@ -157,7 +150,7 @@ def run_conventional_monolithic(
             r += 1
         if k == settings.n_steps:
             break
-        np.multiply(current_stiffness_n_a, current, out=forces)
+        np.multiply(loop.current_stiffness_n_a, current, out=forces)
         external = None
         if load is not None:
             external = load.force_vector(system, (k + 1) * h, out=load_vec)

@@ -30,7 +30,11 @@ from amb_nmcm.capacity import bearing_capacity_curves  # noqa: E402
 from amb_nmcm.capacity_plot import plot_bearing_capacity  # noqa: E402
 from amb_nmcm.force_law import linearize, make_force_law  # noqa: E402
 from amb_nmcm.linear_law import linear_coefficients  # noqa: E402
-from controller.closed_loop import stability_over_speed, unbalance_response  # noqa: E402
+from controller.closed_loop import (  # noqa: E402
+    ConventionalMSDS,
+    stability_over_speed,
+    unbalance_response,
+)
 from controller.sampled_loop import sampled_loop_stability  # noqa: E402
 from rotor_fe.assembly import RotorSystem, assemble  # noqa: E402
 from rotor_fe.campbell_plot import campbell_figure  # noqa: E402
@@ -82,13 +86,10 @@ def _modes(model: MSDSModel, system: RotorSystem, s: ReportSettings) -> dict:
     }
 
 
-def _stability(model: MSDSModel, system: RotorSystem, k_i: float, k_s: float,
-               s: ReportSettings) -> dict:
-    nodes, r_s, pid = model.rotor.amb_nodes, model.operation.speed_ratio, model.controller
-    cont = stability_over_speed(system, nodes, np.array(s.speeds_rad_s), r_s, pid, k_i, k_s)
+def _stability(loop: ConventionalMSDS, s: ReportSettings) -> dict:
+    cont = stability_over_speed(loop, np.array(s.speeds_rad_s))
     sampled = [
-        sampled_loop_stability(system, nodes, w, r_s, pid, k_i, k_s, s.run.step_s,
-                               s.run.gamma, s.run.beta, coupling)
+        sampled_loop_stability(loop, w, s.run.step_s, s.run.gamma, s.run.beta, coupling)
         for coupling in ("tight", "explicit") for w in s.speeds_rad_s
     ]
     n = len(s.speeds_rad_s)
@@ -132,19 +133,16 @@ def _amb(model: MSDSModel, out: Path) -> dict:
     }
 
 
-def _unbalance(model: MSDSModel, system: RotorSystem, k_i: float, k_s: float,
-               s: ReportSettings, out: Path) -> dict:
+def _unbalance(model: MSDSModel, loop: ConventionalMSDS, s: ReportSettings, out: Path) -> dict:
     op = model.operation
-    nodes = model.rotor.amb_nodes
+    system = loop.system
     disk1 = model.rotor.disk("disk1").node
     t0 = time.perf_counter()
-    run = run_conventional_monolithic(model, system, op, k_i, k_s, s.run)
+    run = run_conventional_monolithic(loop, op.omega_inner_rad_s, s.run)
     wall = time.perf_counter() - t0
     refs = {
-        "continuous_pid": unbalance_response(system, nodes, op.omega_inner_rad_s,
-                                             op.speed_ratio, model.controller, k_i, k_s),
-        "sampled_pid": unbalance_response(system, nodes, op.omega_inner_rad_s, op.speed_ratio,
-                                          model.controller, k_i, k_s, s.run.step_s),
+        "continuous_pid": unbalance_response(loop, op.omega_inner_rad_s),
+        "sampled_pid": unbalance_response(loop, op.omega_inner_rad_s, s.run.step_s),
     }
     ref = refs["sampled_pid"]
     freqs = np.array([ref.frequency_inner_hz, ref.frequency_outer_hz])
@@ -187,13 +185,13 @@ def write_physics_report(model: MSDSModel, out: Path,
     s = settings or ReportSettings()
     out.mkdir(parents=True, exist_ok=True)
     system = assemble(model.rotor)
-    k_i, k_s = linear_coefficients(model.amb)
+    loop = model.conventional_loop(system)
     summary = {
         "model_file": model.source,
         "modes": _modes(model, system, s),
-        "stability": _stability(model, system, k_i, k_s, s),
+        "stability": _stability(loop, s),
         "amb": _amb(model, out),
-        "unbalance": _unbalance(model, system, k_i, k_s, s, out),
+        "unbalance": _unbalance(model, loop, s, out),
     }
     camp = campbell(system, np.linspace(0.0, 400.0, 41), model.operation.speed_ratio,
                     s.support_stiffness_n_m, s.support_damping_ns_m)

@@ -19,6 +19,12 @@ def reference_system(reference_model):
 
 
 @pytest.fixture(scope="session")
+def reference_loop(reference_model, reference_system):
+    """The conventional MSDS (Eq. 4 AMBs, the paper's PID) of the reference model."""
+    return reference_model.conventional_loop(reference_system)
+
+
+@pytest.fixture(scope="session")
 def eq4_gains(reference_model):
     """(k_i, k_s) of Eq. 4 for the reference AMB (N/A, N/m)."""
     from amb_nmcm.linear_law import linear_coefficients

@@ -14,15 +14,9 @@ from controller.closed_loop import (
 from controller.sampled_loop import sampled_loop_stability
 
 
-def test_reference_closed_loop_stable_100_to_400_rad_s(reference_model, reference_system,
-                                                       eq4_gains):
+def test_reference_closed_loop_stable_100_to_400_rad_s(reference_loop):
     """Paper's PID (Kp 40, Ki 100, Kd 0.05) stabilises the MSDS over 100-400 rad/s."""
-    k_i, k_s = eq4_gains
-    model = reference_model
-    result = stability_over_speed(
-        reference_system, model.rotor.amb_nodes, np.linspace(100.0, 400.0, 31),
-        model.operation.speed_ratio, model.controller, k_i, k_s,
-    )
+    result = stability_over_speed(reference_loop, np.linspace(100.0, 400.0, 31))
     print("least damped mode over speed:",
           f"max Re = {result.max_real_part_1_s.max():.3f} 1/s,",
           f"zeta_min = {result.least_damping_ratio.min():.2e}")
@@ -30,28 +24,20 @@ def test_reference_closed_loop_stable_100_to_400_rad_s(reference_model, referenc
     assert np.all(result.max_real_part_1_s < -1.0)
 
 
-def test_without_derivative_the_loop_is_unstable(reference_model, reference_system, eq4_gains):
+def test_without_derivative_the_loop_is_unstable(reference_loop):
     """Limit case: PI alone cannot stabilise the negative stiffness + mass (no damping)."""
-    k_i, k_s = eq4_gains
-    model = reference_model
-    pid = dataclasses.replace(model.controller, kd_s=0.0)
-    result = stability_over_speed(
-        reference_system, model.rotor.amb_nodes, np.array([200.0]),
-        model.operation.speed_ratio, pid, k_i, k_s,
-    )
-    assert not result.stable
+    loop = dataclasses.replace(reference_loop,
+                               pid=dataclasses.replace(reference_loop.pid, kd_s=0.0))
+    assert not stability_over_speed(loop, np.array([200.0])).stable
 
 
-def test_frequency_response_equals_state_space_evaluation(reference_model, reference_system,
-                                                          eq4_gains):
+def test_frequency_response_equals_state_space_evaluation(reference_loop):
     """Second method: the python-control state-space model evaluated at j w_i, j w_o."""
-    k_i, k_s = eq4_gains
-    model = reference_model
-    sys_ = reference_system
-    w_i = 200.0
-    r_s = model.operation.speed_ratio
-    ss = closed_loop_state_space(sys_, model.rotor.amb_nodes, w_i, r_s, model.controller, k_i, k_s)
-    resp = unbalance_response(sys_, model.rotor.amb_nodes, w_i, r_s, model.controller, k_i, k_s)
+    loop = reference_loop
+    sys_ = loop.system
+    w_i, r_s = 200.0, loop.speed_ratio
+    ss = closed_loop_state_space(loop, w_i)
+    resp = unbalance_response(loop, w_i)
     f_inner, f_outer = sys_.unbalance_phasors()
     n = sys_.n_dof
     for w, f, x_ref, i_ref in (
@@ -63,43 +49,36 @@ def test_frequency_response_equals_state_space_evaluation(reference_model, refer
         assert_allclose(out[n:], i_ref, rtol=1e-7, atol=1e-7 * np.abs(i_ref).max())
 
 
-def test_counter_rotation_is_the_conjugate_problem(reference_model, reference_system, eq4_gains):
-    """Reversing both speeds mirrors the response: same amplitudes, conjugate phasors."""
-    k_i, k_s = eq4_gains
-    model = reference_model
-    args = (reference_system, model.rotor.amb_nodes)
-    fwd = unbalance_response(*args, 200.0, 1.2, model.controller, k_i, k_s)
-    rev = unbalance_response(*args, -200.0, 1.2, model.controller, k_i, k_s)
-    # y flips sign under the mirror x -> x, y -> -y; amplitudes are equal
+def test_counter_rotation_is_the_mirror_problem(reference_loop):
+    """Reversing both speeds mirrors the system (y -> -y): the same amplitudes."""
+    fwd = unbalance_response(reference_loop, 200.0)
+    rev = unbalance_response(reference_loop, -200.0)
     assert_allclose(np.abs(rev.inner), np.abs(fwd.inner), rtol=1e-9, atol=1e-15)
     assert_allclose(np.abs(rev.outer), np.abs(fwd.outer), rtol=1e-9, atol=1e-15)
 
 
 @pytest.mark.parametrize("omega", [100.0, 200.0, 400.0])
 @pytest.mark.parametrize("coupling", ["tight", "explicit"])
-def test_sampled_loop_stable_at_default_step(reference_model, reference_system, eq4_gains,
-                                             omega, coupling):
+def test_sampled_loop_stable_at_default_step(reference_loop, omega, coupling):
     """One-step map at h = 1e-4 s, Newmark gamma 0.6: spectral radius < 1."""
-    k_i, k_s = eq4_gains
-    model = reference_model
-    result = sampled_loop_stability(
-        reference_system, model.rotor.amb_nodes, omega, model.operation.speed_ratio,
-        model.controller, k_i, k_s, step_s=1e-4, coupling=coupling,
-    )
+    result = sampled_loop_stability(reference_loop, omega, step_s=1e-4, coupling=coupling)
     print(f"{coupling} {omega} rad/s: rho = {result.spectral_radius:.8f}, "
           f"growth {result.growth_rate_1_s:.3f} 1/s at {result.critical_frequency_hz:.0f} Hz")
     assert result.stable
 
 
-def test_average_acceleration_destabilises_the_sampled_loop(reference_model, reference_system,
-                                                            eq4_gains):
+def test_average_acceleration_destabilises_the_sampled_loop(reference_loop):
     """Why gamma = 0.6: with gamma = 1/2 the held-current delay drives a high FE mode."""
-    k_i, k_s = eq4_gains
-    model = reference_model
-    result = sampled_loop_stability(
-        reference_system, model.rotor.amb_nodes, 200.0, model.operation.speed_ratio,
-        model.controller, k_i, k_s, step_s=1e-4, gamma=0.5, beta=0.25, coupling="explicit",
-    )
+    result = sampled_loop_stability(reference_loop, 200.0, step_s=1e-4, gamma=0.5, beta=0.25,
+                                    coupling="explicit")
     print(f"gamma 1/2: rho = {result.spectral_radius:.8f} at {result.critical_frequency_hz:.0f} Hz")
     assert not result.stable
     assert result.critical_frequency_hz > 1000.0
+
+
+def test_sampled_and_continuous_models_agree_on_the_slow_poles(reference_loop):
+    """Second method: the sampled map's slowest decay equals the continuous integral poles."""
+    sampled = sampled_loop_stability(reference_loop, 200.0, step_s=1e-4)
+    poles = closed_loop_state_space(reference_loop, 200.0).poles()
+    slow = poles[np.abs(poles.imag) < 1.0].real.max()  # the real integral-action poles
+    assert_allclose(sampled.growth_rate_1_s, slow, rtol=1e-3)
