@@ -76,6 +76,12 @@ class ConventionalMSDS:
         """B (n_dof, 2 n_amb): AMB forces onto the DOFs; B^T reads the sensors."""
         return self.system.force_input_matrix(self.amb_nodes)
 
+    @property
+    def stiffness_with_amb(self) -> np.ndarray:
+        """K - k_s B B^T (N/m...): the rotor stiffness with the AMBs' negative stiffness."""
+        B = self.input_matrix
+        return self.system.K - self.displacement_stiffness_n_m * (B @ B.T)
+
     def velocity_matrix(self, omega_inner_rad_s: float) -> np.ndarray:
         """C + omega_i G_i + omega_o G_o at this inner speed (N s/m...)."""
         return self.system.velocity_matrix(omega_inner_rad_s,
@@ -137,7 +143,7 @@ def closed_loop_state_space(
     m = B.shape[1]
     Minv = np.linalg.inv(system.M)
     D = loop.velocity_matrix(omega_inner_rad_s)
-    Ks = system.K - loop.displacement_stiffness_n_m * (B @ B.T)
+    Ks = loop.stiffness_with_amb
     tau = pid.derivative_filter_time_constant_s
     a_s, a_a, k_i = pid.sensor_gain_v_m, pid.amplifier_gain_a_v, loop.current_stiffness_n_a
     # e = -A_s B^T q ; i = A_a [ (Kp + Kd/tau) e + Ki xi - (Kd/tau) w ]
@@ -270,7 +276,7 @@ def unbalance_response(
     w_o = loop.speed_ratio * omega_inner_rad_s
     B = loop.input_matrix
     D = loop.velocity_matrix(w_i)
-    base = system.K - loop.displacement_stiffness_n_m * (B @ B.T)
+    base = loop.stiffness_with_amb
     f_inner, f_outer = system.unbalance_phasors()
     out = []
     for w, f in ((w_i, f_inner * w_i**2), (w_o, f_outer * w_o**2)):

@@ -88,7 +88,7 @@ def sampled_loop_stability(
     B = loop.input_matrix
     m = B.shape[1]
     BBt = B @ B.T
-    K = system.K - k_s * BBt if coupling == "tight" else system.K
+    K = loop.stiffness_with_amb if coupling == "tight" else system.K
     D = loop.velocity_matrix(omega_inner_rad_s)
     Phi, Gamma = NewmarkIntegrator(M=system.M, K=K, velocity_matrix=D, step_s=step_s,
                                    gamma=gamma, beta=beta).step_operator

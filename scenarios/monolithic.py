@@ -121,8 +121,7 @@ def run_conventional_monolithic(
     amb_nodes = tuple(loop.amb_nodes)
     n_nodes = system.model.n_model_nodes
     probes = tuple(range(1, n_nodes + 1)) if probe_nodes is None else tuple(probe_nodes)
-    B = loop.input_matrix
-    tight = dataclasses.replace(system, K=system.K - loop.displacement_stiffness_n_m * (B @ B.T))
+    tight = dataclasses.replace(system, K=loop.stiffness_with_amb)
     wi, wo = omega_inner_rad_s, loop.speed_ratio * omega_inner_rad_s
     h = settings.step_s
     stepper = DualRotorStepper(
