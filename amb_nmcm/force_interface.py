@@ -55,6 +55,12 @@ class ForceLaw(Protocol):
         """Fast scalar path: (fx_n, fy_n)."""
         ...
 
+    def state(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float) -> tuple[float, ...]:
+        """Fast scalar path of :meth:`evaluate`: ``(fx_n, fy_n, i_xp, i_xn, i_yp, i_yn,
+        b_xp, b_xn, b_yp, b_yn)``, coil currents (A) and gap flux densities (T) of the
+        pairs +x, −x, +y, −y."""
+        ...
+
     def forces_many(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
                     i_y_a: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Vectorised path with numpy broadcasting: (fx_n, fy_n) arrays."""

@@ -63,6 +63,16 @@ class LinearForceLaw:
         ks, ki = self.displacement_stiffness_n_m, self.current_stiffness_n_a
         return ks * x + ki * ix, ks * y + ki * iy
 
+    def state(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float) -> tuple[float, ...]:
+        """Forces (N), clipped coil currents (A) and ideal centred gap flux densities (T)."""
+        x, y, ix, iy = check_operating_point(x_m, y_m, i_x_a, i_y_a, self._gap_m)
+        ks, ki = self.displacement_stiffness_n_m, self.current_stiffness_n_a
+        ib = self.parameters.bias_current_a
+        scale = MU_0 * self.parameters.turns_per_pole_pair / (2.0 * self._gap_m)
+        i0, i1, i2, i3 = max(ib + ix, 0.0), max(ib - ix, 0.0), max(ib + iy, 0.0), max(ib - iy, 0.0)
+        return (ks * x + ki * ix, ks * y + ki * iy, i0, i1, i2, i3,
+                scale * i0, scale * i1, scale * i2, scale * i3)
+
     def forces_many(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
                     i_y_a: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Forces over broadcast arrays."""

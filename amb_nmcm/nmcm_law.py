@@ -15,6 +15,7 @@ from amb_nmcm.magnetic_circuit import (
     STATE_SIZE,
     bearing_forces,
     bearing_forces_many,
+    bearing_state,
     bearing_states_many,
     circuit_constants,
 )
@@ -50,6 +51,11 @@ class NMCMForceLaw:
         """Force (fx_n, fy_n) in N at one operating point (x, y in m; currents in A)."""
         x, y, ix, iy = check_operating_point(x_m, y_m, i_x_a, i_y_a, self._gap_m)
         return bearing_forces(x, y, ix, iy, self._constants)
+
+    def state(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float) -> tuple[float, ...]:
+        """Forces (N), coil currents (A) and pair gap flux densities (T) at one point."""
+        x, y, ix, iy = check_operating_point(x_m, y_m, i_x_a, i_y_a, self._gap_m)
+        return bearing_state(x, y, ix, iy, self._constants)
 
     def forces_many(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
                     i_y_a: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

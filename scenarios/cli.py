@@ -1,5 +1,11 @@
 """The ``msds`` command.
 
+``msds run [SCENARIO] [--backend fmu|native] [--out DIR]``
+    Co-simulate a scenario (default: paper Fig. 10, both AMB models) and write the
+    time series, ``summary.json`` and figures to DIR (default ``out/<scenario>``).
+``msds build [--force]``
+    Build the DualRotor, AMB and Controller FMUs into ``build/fmus`` (``msds run``
+    does this itself when a source or the model data changed).
 ``msds physics [MODEL] [--out DIR]``
     The physics-core report of a model file (default: the reference MSDS): modes,
     closed-loop stability, AMB force laws, a monolithic linear run against the
@@ -27,6 +33,16 @@ __all__ = ["main"]
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="msds", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="co-simulate a scenario")
+    run.add_argument("scenario", nargs="?", type=Path,
+                     help="scenario TOML (default: scenarios/fig10_loaded.toml)")
+    run.add_argument("--backend", choices=("fmu", "native"),
+                     help="FMUs through fmpy (default) or the same units in process")
+    run.add_argument("--out", type=Path, help="output folder (default out/<scenario name>)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    build = sub.add_parser("build", help="build the FMUs into build/fmus")
+    build.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    build.add_argument("--dest", type=Path, help="folder (default build/fmus)")
     phys = sub.add_parser("physics", help="physics-core report of a model")
     phys.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
     phys.add_argument("--out", type=Path, default=Path("out/physics"), help="output folder")
@@ -91,14 +107,64 @@ def _physics(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from scenarios.run import run_scenario
+    from scenarios.scenario_file import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    out = args.out or Path("out") / scenario.info.name
+    runs = run_scenario(scenario, out, args.backend, show_progress=not args.no_progress)
+    status = 0
+    for run in runs:
+        s = run.summary
+        verdict = s["verdict"]
+        line = (f"{run.amb_model:>6} [{run.backend}]: {verdict['status']}"
+                f"{' - ' + verdict['message'] if verdict['status'] != 'stable' else ''}; "
+                f"{s['wall_time_s']:.1f} s wall, {s['macro_step_us']:.0f} us per step")
+        print(line)
+        a = s.get("analysis")
+        if a:
+            disk1 = a["probes"].get("disk1", {})
+            steady = a["steady_state"]
+            settled = (f"settled at {steady['settle_time_s']:.2f} s" if steady["settled"]
+                       else f"NOT settled ({steady['reason']})")
+            print(f"        disk 1: x f_i {disk1.get('x_fi_m', float('nan')):.3e} m, "
+                  f"f_o {disk1.get('x_fo_m', float('nan')):.3e} m; "
+                  f"y f_i {disk1.get('y_fi_m', float('nan')):.3e} m, "
+                  f"f_o {disk1.get('y_fo_m', float('nan')):.3e} m ({settled})")
+        if verdict["status"] == "failed":
+            status = 1
+    print(f"wrote {out}/summary.json and, per AMB model, {out}/<model>/: timeseries.csv, "
+          "summary.json, disk1_time_history.png, orbits.png, disk1_spectrum.png, "
+          "amb1_vertical_current.png, force_current.png")
+    return status
+
+
+def _build(args: argparse.Namespace) -> int:
+    from fmus.build import build_fmus
+
+    t0 = time.perf_counter()
+    paths = build_fmus(args.dest, force=args.force)
+    for name, path in paths.items():
+        print(f"{name}: {path}")
+    print(f"({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``msds`` console command."""
+    from scenarios.backends import UnitCallError
+
     args = _parser().parse_args(argv)
+    commands = {"run": _run, "build": _build, "physics": _physics, "modes": _modes}
     try:
-        return {"physics": _physics, "modes": _modes}[args.command](args)
-    except ModelFileError as exc:
+        return commands[args.command](args)
+    except (ModelFileError, ValueError) as exc:
         print(f"msds: error: {exc}", file=sys.stderr)
         return 2
+    except UnitCallError as exc:
+        print(f"msds: error: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

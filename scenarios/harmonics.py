@@ -22,9 +22,10 @@ __all__ = ["CombinationFrequency", "combination_frequencies", "fit_harmonics"]
 
 
 def fit_harmonics(
-    t_s: np.ndarray, x: np.ndarray, frequencies_hz: np.ndarray, include_mean: bool = True
+    t_s: np.ndarray, x: np.ndarray, frequencies_hz: np.ndarray, include_mean: bool = True,
+    drift_order: int = 0,
 ) -> tuple[np.ndarray, float]:
-    """Complex amplitudes X_k such that x(t) ~ mean + sum Re(X_k e^{j 2 pi f_k t}).
+    """Complex amplitudes X_k such that x(t) ~ mean + drift + sum Re(X_k e^{j 2 pi f_k t}).
 
     Parameters
     ----------
@@ -36,6 +37,11 @@ def fit_harmonics(
         Known frequencies (Hz), > 0 and distinct.
     include_mean : bool
         Fit a constant too.
+    drift_order : int
+        Also fit a polynomial drift of this degree (0 = none) in the normalised time
+        ``(t - t_mid) / (t_end - t_mid)``; it absorbs a slow non-periodic decay (e.g. of a
+        static offset under integral action) that would otherwise leak into the lowest
+        frequencies. The returned mean is then the value at the window's middle.
 
     Returns
     -------
@@ -55,6 +61,10 @@ def fit_harmonics(
     columns = [np.cos(phase), np.sin(phase)]
     if include_mean:
         columns.append(np.ones((t.size, 1)))
+    if drift_order:
+        half = 0.5 * (t[-1] - t[0]) or 1.0
+        tau = (t - 0.5 * (t[0] + t[-1])) / half
+        columns.append(np.column_stack([tau**p for p in range(1, drift_order + 1)]))
     basis = np.hstack(columns)
     coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
     n = f.size
@@ -74,9 +84,12 @@ class CombinationFrequency:
 
     @property
     def label(self) -> str:
-        """E.g. ``f_i``, ``2f_o``, ``f_o-f_i``, ``2f_o+f_i``."""
-        parts = []
-        for k, name in ((self.m, "f_o"), (self.n, "f_i")):
+        """E.g. ``f_i``, ``2f_o``, ``f_o-f_i``, ``2f_o+f_i``, ``2f_i-f_o`` (positive term first)."""
+        parts: list[str] = []
+        terms = ((self.m, "f_o"), (self.n, "f_i"))
+        if self.m < 0:
+            terms = terms[::-1]
+        for k, name in terms:
             if k == 0:
                 continue
             mag = "" if abs(k) == 1 else str(abs(k))
@@ -88,8 +101,9 @@ class CombinationFrequency:
 def combination_frequencies(
     f_inner_hz: float, f_outer_hz: float, max_order: int = 2, min_separation_hz: float = 0.5
 ) -> list[CombinationFrequency]:
-    """Distinct positive frequencies |m| f_o + n f_i with |m| + |n| <= ``max_order``.
+    """Distinct positive frequencies |m f_o + n f_i| with |m| + |n| <= ``max_order``.
 
+    A negative combination is listed as its mirror, e.g. 2 f_i - f_o (m = -1, n = 2).
     Frequencies closer than ``min_separation_hz`` to one already listed (lower order
     first) are dropped, so the list can be fitted jointly.
     """
@@ -101,13 +115,15 @@ def combination_frequencies(
     for order in range(1, max_order + 1):
         for m in range(0, order + 1):
             n_abs = order - m
-            for n in {n_abs, -n_abs}:
-                f = m * f_outer_hz + n * f_inner_hz
+            for n in sorted({n_abs, -n_abs}, reverse=True):
                 if m == 0 and n < 0:
                     continue
+                f = m * f_outer_hz + n * f_inner_hz
+                cm, cn = (m, n) if f >= 0.0 else (-m, -n)
+                f = abs(f)
                 if f <= min_separation_hz:
                     continue
                 if any(abs(f - c.frequency_hz) < min_separation_hz for c in found):
                     continue
-                found.append(CombinationFrequency(m, n, f))
+                found.append(CombinationFrequency(cm, cn, f))
     return sorted(found, key=lambda c: c.frequency_hz)

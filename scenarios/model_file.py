@@ -20,16 +20,19 @@ import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from amb_nmcm.linear_law import linear_coefficients
 from amb_nmcm.parameters import AMBParameters
-from controller.closed_loop import ConventionalMSDS
 from controller.parameters import PIDParameters
 from rotor_fe.assembly import RotorSystem, assemble
 from rotor_fe.parameters import OperatingPoint, RotorModel, Shaft
 
-__all__ = ["DEFAULT_MODEL_FILE", "MSDSModel", "ModelFileError", "build_record", "load_model"]
+if TYPE_CHECKING:  # python-control is not needed to read a model (the FMUs read them)
+    from controller.closed_loop import ConventionalMSDS
+
+__all__ = ["DEFAULT_MODEL_FILE", "MSDSModel", "ModelFileError", "build_record", "load_model",
+           "read_toml"]
 
 DEFAULT_MODEL_FILE = Path(__file__).with_name("models") / "reference_msds.toml"
 
@@ -53,6 +56,8 @@ class MSDSModel:
 
         ``system`` is the assembled rotor if the caller has it already.
         """
+        from controller.closed_loop import ConventionalMSDS
+
         k_i, k_s = linear_coefficients(self.amb)
         return ConventionalMSDS(
             system=assemble(self.rotor) if system is None else system,
@@ -176,6 +181,20 @@ def _rotor_from_table(table: dict[str, Any], where: str) -> RotorModel:
     return build_record(RotorModel, table, where, **shafts)
 
 
+def read_toml(path: Path, what: str) -> dict[str, Any]:
+    """Parse a TOML file; a missing or malformed file is one :class:`ModelFileError` line.
+
+    ``what`` names the kind of file in the message, e.g. ``"model file"``.
+    """
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ModelFileError(f"{path}: {what} not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelFileError(f"{path}: not valid TOML: {exc}") from None
+
+
 def load_model(path: str | Path | None = None) -> MSDSModel:
     """Load a model data file; ``None`` loads the shipped reference model.
 
@@ -194,13 +213,7 @@ def load_model(path: str | Path | None = None) -> MSDSModel:
         One line naming the file and the field.
     """
     path = Path(path) if path is not None else DEFAULT_MODEL_FILE
-    try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ModelFileError(f"{path}: model file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelFileError(f"{path}: not valid TOML: {exc}") from None
+    data = read_toml(path, "model file")
     name = path.name
     expected = ("operation", "rotor", "amb", "controller")
     for key in data:

@@ -41,3 +41,27 @@ def test_combination_frequencies_labels_and_values():
     freqs = [c.frequency_hz for c in combination_frequencies(f_i, f_o, max_order=3)]
     assert freqs == sorted(freqs)
     assert len(freqs) == len(set(freqs))
+
+
+def test_negative_combinations_are_listed_as_their_mirror():
+    """2 f_i - f_o (m = -1, n = 2) is a third-order component at r_s = 1.2."""
+    f_i, f_o = 31.0, 37.0
+    combos = {c.label: c for c in combination_frequencies(f_i, f_o, max_order=3)}
+    assert combos["2f_i-f_o"].frequency_hz == 25.0
+    assert (combos["2f_i-f_o"].m, combos["2f_i-f_o"].n) == (-1, 2)
+
+
+def test_drift_terms_absorb_a_slow_decay_without_biasing_the_sines():
+    """A decaying offset e^{-t/0.4} leaks into a 6 Hz fit; a quadratic drift cuts the leak.
+
+    The offset falls from 6.7e-8 to 7.4e-9 over the 0.9 s window; without drift terms
+    1.5e-9 of it shows as a 6 Hz component, with them less than a tenth of that.
+    """
+    t = np.arange(0.0, 0.9, 1e-4)
+    x = 1e-5 * np.exp(-(t + 2.0) / 0.4) + 2e-6 * np.cos(2 * np.pi * 31.0 * t)
+    freqs = np.array([6.0, 31.0])
+    plain, _ = fit_harmonics(t, x, freqs)
+    drift, _ = fit_harmonics(t, x, freqs, drift_order=2)
+    assert abs(plain[0]) > 1e-9  # the leak without drift terms
+    assert abs(drift[0]) < 0.1 * abs(plain[0])
+    assert_allclose(abs(drift[1]), 2e-6, rtol=1e-4)

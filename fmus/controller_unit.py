@@ -1,0 +1,103 @@
+"""The digital six-axis AMB controller as a co-simulation unit (the Controller FMU).
+
+Like a real AMB controller board: the six measured journal displacements in, the
+six control currents out, one PID per axis (:mod:`controller.pid`: Tustin PID on the
+sensor voltage, derivative filter, amplifier gain, current limit, conditional
+integration). The board samples at ``sample_time``: sample ``j`` is taken at
+``t0 + j T_s``; sample 0 at initialisation, then every sample instant in
+``(t, t + h]`` during ``do_step(t, h)``, each with the inputs present at the
+step (in a Gauss-Seidel master: the displacements at ``t + h``). The current of
+the last sample is held between samples. With ``T_s = h`` (the default 1e-4 s,
+10 kHz) there is exactly one sample per step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from controller.parameters import PIDParameters
+from controller.pid import PIDCoefficients, PIDState, pid_update
+from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
+
+__all__ = ["AXES", "ControllerUnit"]
+
+#: Axis names, in input/output order.
+AXES = ("x_amb1", "y_amb1", "x_amb2", "y_amb2", "x_amb3", "y_amb3")
+
+_DEFAULT = PIDParameters()
+#: (port name, PIDParameters field, unit, description)
+_GAINS = (
+    ("kp", "kp", "1", "proportional gain Kp on the sensor voltage (V/V)"),
+    ("ki", "ki_1_s", "1/s", "integral gain Ki"),
+    ("kd", "kd_s", "s", "derivative gain Kd"),
+    ("derivative_filter", "derivative_filter_time_constant_s", "s",
+     "time constant of the derivative's first-order filter"),
+    ("sensor_gain", "sensor_gain_v_m", "V/m", "displacement sensor gain A_s"),
+    ("amplifier_gain", "amplifier_gain_a_v", "A/V", "power amplifier gain A_a"),
+    ("current_limit", "current_limit_a", "A", "control current limit |i| <= i_max"),
+)
+
+
+def _ports() -> tuple[Port, ...]:
+    ports = [input_(a, "m", f"measured displacement {a[0]} at AMB {a[-1]}") for a in AXES]
+    ports += [output(f"i_{a}", "A", f"control current of axis {a[0]} of AMB {a[-1]}")
+              for a in AXES]
+    ports += [parameter(name, unit, text, getattr(_DEFAULT, field))
+              for name, field, unit, text in _GAINS]
+    ports.append(parameter("sample_time", "s", "controller sample period T_s", 1.0e-4))
+    return tuple(ports)
+
+
+class ControllerUnit(CoSimUnit):
+    """Six-axis digital PID board; see the module docstring."""
+
+    ports = _ports()
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._in = self.value_references(AXES)
+        self._out = self.value_references([f"i_{a}" for a in AXES])
+        self._x = np.zeros(len(AXES))
+        self._error = np.zeros(len(AXES))
+        self._current = np.zeros(len(AXES))
+        self.state = PIDState.zeros(len(AXES))
+        self.coefficients: PIDCoefficients | None = None
+        self._t0 = 0.0
+        self._samples = 0
+
+    def pid_parameters(self) -> PIDParameters:
+        """The PID parameters set on the unit."""
+        values = {field: self.real_parameter(name) for name, field, _, _ in _GAINS}
+        try:
+            return PIDParameters(**values)
+        except ValueError as exc:
+            raise UnitParameterError(f"Controller: {exc}") from None
+
+    def initialise(self, start_time_s: float, resources_dir: str | None) -> None:
+        """Reset the PID, take sample 0 with the present inputs."""
+        ts = self.real_parameter("sample_time", 0.0, exclusive=True)
+        self.coefficients = PIDCoefficients.from_parameters(self.pid_parameters(), ts)
+        self.state = PIDState.zeros(len(AXES))
+        self._t0 = float(start_time_s)
+        self._samples = 0
+        self._sample()
+
+    def _sample(self) -> None:
+        assert self.coefficients is not None
+        np.take(self.real, self._in, out=self._x)
+        np.multiply(self._x, -self.coefficients.sensor_gain_v_m, out=self._error)
+        pid_update(self.coefficients, self.state, self._error, self._current)
+        self.real[self._out] = self._current
+        self._samples += 1
+
+    def do_step(self, time_s: float, step_s: float) -> None:
+        """Take every sample that falls in ``(time_s, time_s + step_s]``."""
+        if self.coefficients is None:
+            raise RuntimeError("Controller: do_step before initialise")
+        ts = self.coefficients.sample_time_s
+        # index of the last sample instant <= t + h, tolerant to round-off in t
+        last = math.floor((time_s + step_s - self._t0) / ts * (1.0 + 1e-12) + 1e-9)
+        while self._samples <= last:
+            self._sample()

@@ -1,0 +1,38 @@
+"""FMU script of the AMB FMU (pythonfmu): :class:`fmus.amb_unit.AMBUnit`.
+
+Built by :func:`fmus.build.build_fmus`; imported by module name from the FMU's
+``resources`` folder at run time, so its name is unique among the three FMU scripts.
+The two pythonfmu work-arounds of :mod:`fmus.fmu_bootstrap` come first.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))  # see fmus/fmu_bootstrap.py
+
+import msds_fmu_bootstrap  # noqa: E402  (fmus/fmu_bootstrap.py, at the resources root)
+
+msds_fmu_bootstrap.forget_deleted_packages()
+
+from fmus import slave  # noqa: E402
+from fmus.amb_unit import AMBUnit  # noqa: E402
+
+__all__ = ["AMB"]
+
+
+class AMB(slave.UnitSlave):
+    """The AMB co-simulation slave (one instance per bearing)."""
+
+    unit_class = AMBUnit
+    model_text = (
+        "One eight-pole radial active magnetic bearing: the force on the rotor from the "
+        "nonlinear magnetic circuit method (leakage, fringing, iron saturation, eccentric "
+        "rotor) or from the linearised law, parameter model = \"nmcm\" | \"linear\". "
+        "Memoryless: the outputs follow the inputs of the step. Inputs: journal position x, "
+        "y (m) and control currents i_x, i_y (A). Outputs: force fx, fy (N), the four pole "
+        "pairs' coil currents (A) and gap flux densities (T); calculated parameters: the "
+        "current and displacement stiffness k_i (N/A) and k_s (N/m) at the centre. The "
+        "bearing data of the shipped model file are the parameter defaults. Runs Python "
+        "code: needs Python 3.11 with numpy, scipy and numba at run time."
+    )

@@ -1,0 +1,253 @@
+"""The pythonfmu wrapper of a co-simulation unit: one FMI variable per port, no logic.
+
+:class:`UnitSlave` adapts a :class:`~fmus.ports.CoSimUnit` to pythonfmu's
+:class:`~pythonfmu.Fmi2Slave`. The ports are registered in table order, so value
+reference ``k`` is ``unit.ports[k]``, and every getter and setter reads or writes
+``unit.real[k]`` (Real) or ``unit.discrete[k]`` (Integer, Boolean, String): the FMU
+runs the very code the native backend runs, on the same values.
+
+Errors. pythonfmu (0.7) turns a Python exception raised in an FMI call into
+``fmi2Fatal`` and logs ``"Fatal py exception encountered: [<call>] PyObject_CallMethod"``
+and the exception's ``repr`` on a second line; the return value of
+``exit_initialization_mode`` is ignored, and ``do_step`` returning ``False`` gives
+``fmi2Discard`` ("step not completed, may be retried"), which a master would take for
+a recoverable step failure. A unit error (a bad parameter, a changed step) is not
+recoverable, so the wrapper re-raises it as :class:`UnitError`, whose ``repr`` is the
+unit's message: the call returns ``fmi2Fatal``, fmpy raises ``FMICallException``
+naming the function, and the logger callback receives the message, e.g.
+``ControllerUnit: parameter sample_time must be finite > 0, got -1.0``.
+
+pythonfmu 0.7 pitfalls handled here: (1) it forwards log messages, this one
+included, only if the FMU was instantiated with ``loggingOn`` (fmpy:
+``debug_logging=True``), so a master must instantiate so to see them; (2) a message
+queued with :meth:`Fmi2Slave.log` when the exception is raised is flushed with the
+exception pending, which loses the exception's text ("unknown error"), so the wrapper
+never logs; (3) a master that terminates and frees the instance after ``fmi2Fatal``
+would make pythonfmu release the slave's objects twice, see :func:`pin_before_raise`;
+(4) an exit-time use-after-free in the binary, see
+:func:`finalize_pythonfmu_at_exit`. The FMU scripts work around two more: a
+reference to the script's globals released at every instantiation, and packages
+imported by another FMU from a folder deleted since.
+"""
+
+from __future__ import annotations
+
+import atexit
+import ctypes
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, ClassVar, NoReturn
+from xml.etree.ElementTree import Element
+
+from pythonfmu import Fmi2Slave
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Causality, Fmi2Variability
+from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable, String
+
+from fmus.model_description import (
+    AUTHOR,
+    DEFAULT_STEP_S,
+    LICENSE,
+    complete_model_description,
+    package_version,
+)
+from fmus.ports import CoSimUnit, Port, UnitParameterError
+
+__all__ = ["UnitError", "UnitSlave", "finalize_pythonfmu_at_exit", "pin_before_raise"]
+
+
+class UnitError(RuntimeError):
+    """An error of the wrapped unit; ``repr`` is the message (pythonfmu logs the repr)."""
+
+    def __repr__(self) -> str:
+        return str(self)
+
+
+#: Binaries whose ``finalizePythonInterpreter`` is registered with ``atexit`` (process
+#: state by nature: it mirrors the loaded libraries).
+_FINALIZED_AT_EXIT: set[str] = set()
+
+_VARIABLE_TYPES: dict[str, type[ScalarVariable]] = {
+    "Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+
+
+def finalize_pythonfmu_at_exit(resources: str | None, model_identifier: str) -> None:
+    """Release pythonfmu's interpreter state before the process exits (Linux).
+
+    The pythonfmu 0.7 binary cannot be unloaded (it has GNU unique symbols), so it is
+    finalised at process exit, where its destructor function resets a global
+    ``shared_ptr`` after the C++ runtime has destroyed it: a write into freed memory
+    that, depending on the heap, aborts the process ("free(): corrupted unsorted
+    chunks"). Calling the library's ``finalizePythonInterpreter`` from an ``atexit``
+    handler, i.e. before, makes both later calls no-ops. Only for a Python host: if
+    pythonfmu started the interpreter itself (program name ``PythonFMU``), it also
+    finalises it, from that very call. Nothing is done if the FMU's binary is not
+    loaded (pythonfmu's builder instantiates the slave too). Any pythonfmu 0.7 slave
+    can call it from ``__init__``.
+
+    Parameters
+    ----------
+    resources : str or None
+        The FMU's ``resources`` folder, as pythonfmu passes it to the slave.
+    model_identifier : str
+        The FMU's model identifier (its binary's name).
+    """
+    if resources is None or not sys.platform.startswith("linux"):
+        return
+    if Path(sys.executable).name == "PythonFMU":
+        return
+    binary = str(Path(resources).parent / "binaries" / "linux64" / f"{model_identifier}.so")
+    if binary in _FINALIZED_AT_EXIT:
+        return
+    try:
+        library = ctypes.CDLL(binary, mode=os.RTLD_NOLOAD | os.RTLD_NOW)
+    except OSError:
+        return
+    _FINALIZED_AT_EXIT.add(binary)
+    atexit.register(library.finalizePythonInterpreter)
+
+
+def pin_before_raise(slave: Fmi2Slave) -> None:
+    """Take one reference to ``slave``, its class and its log queue before raising.
+
+    When an exception leaves an FMI call, pythonfmu 0.7 releases its references to
+    these three objects, and releases them again in ``fmi2FreeInstance``: a master
+    that terminates and frees the instance after ``fmi2Fatal`` (FMI 2.0 allows no
+    further call; many masters do it anyway) would free the log queue while the
+    slave still refers to it, and the garbage collector crashes later. With this
+    reference taken the second release is balanced; an instance never freed leaks.
+    Any pythonfmu 0.7 slave can call it just before raising out of an FMI call.
+    """
+    for obj in (slave, type(slave), slave.log_queue):
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+
+
+class UnitSlave(Fmi2Slave):
+    """FMI 2.0 co-simulation slave running one :class:`~fmus.ports.CoSimUnit`.
+
+    Subclasses (one per FMU script) set :attr:`unit_class` and :attr:`model_text`;
+    the class name is the FMU's model identifier.
+
+    Parameters
+    ----------
+    **kwargs
+        What pythonfmu passes: ``instance_name``, ``resources`` (the FMU's
+        ``resources`` folder), ``visible``, ``logger``.
+
+    Attributes
+    ----------
+    unit : CoSimUnit
+        The wrapped unit; its ``real`` and ``discrete`` are the FMU's variables.
+    start_time_s : float
+        Start time given by ``fmi2SetupExperiment`` (s).
+    """
+
+    #: The unit class wrapped; set by each FMU script.
+    unit_class: ClassVar[type[CoSimUnit]]
+    #: Model-level description (one paragraph).
+    model_text: ClassVar[str] = ""
+    #: ``canHandleVariableCommunicationStepSize``.
+    variable_step: ClassVar[bool] = True
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.unit = self.unit_class()
+        self.start_time_s = 0.0
+        self._initialised = False
+        self.author = AUTHOR
+        self.license = LICENSE
+        self.version = package_version()
+        self.description = " ".join(self.model_text.split())
+        self.default_experiment = DefaultExperiment(start_time=0.0, step_size=DEFAULT_STEP_S)
+        for vr, port in enumerate(self.unit.ports):
+            self.register_variable(self._variable(vr, port), nested=False)
+        finalize_pythonfmu_at_exit(self.resources, type(self).__name__)
+
+    # -- variables ---------------------------------------------------------------------
+
+    def _variable(self, vr: int, port: Port) -> ScalarVariable:
+        """The pythonfmu variable of one port, bound to the unit's value store."""
+        unit = self.unit
+        getter: Callable[[], Any]
+        if port.kind == "Real":
+            def getter() -> float:
+                return unit.real[vr]
+
+            def store(value: Any) -> None:
+                unit.real[vr] = value
+        else:
+            def getter() -> Any:
+                return unit.discrete[vr]
+
+            def store(value: Any) -> None:
+                unit.discrete[vr] = value
+
+        setter = self._setter(port, store)
+        return _VARIABLE_TYPES[port.kind](
+            port.name, causality=Fmi2Causality[port.causality], description=port.description,
+            variability=Fmi2Variability[port.fmi_variability], getter=getter, setter=setter)
+
+    def _setter(self, port: Port, store: Callable[[Any], None]) -> Callable[[Any], None]:
+        """Inputs are settable any time, parameters before initialisation, outputs never."""
+        name = type(self).__name__
+        if port.causality == "input":
+            return store
+        if port.causality == "parameter":
+            def set_parameter(value: Any) -> None:
+                if self._initialised:
+                    self._fail(UnitError(f"{name}: parameter {port.name} is fixed; set "
+                                         "it before fmi2ExitInitializationMode"))
+                store(value)
+            return set_parameter
+
+        def refuse(value: Any) -> None:
+            self._fail(UnitError(f"{name}: {port.causality} {port.name} cannot be set"))
+        return refuse
+
+    # -- FMI calls ---------------------------------------------------------------------
+
+    def _fail(self, exc: BaseException) -> NoReturn:
+        """Raise ``exc`` as :class:`UnitError`: pythonfmu returns fmi2Fatal, logs the text.
+
+        See :func:`pin_before_raise` for the reference taken first.
+        """
+        pin_before_raise(self)
+        if isinstance(exc, UnitError):
+            raise exc
+        text = str(exc) if isinstance(exc, UnitParameterError) else (
+            f"{type(exc).__name__}: {exc}")
+        raise UnitError(text) from exc
+
+    def setup_experiment(self, start_time: float, stop_time: float | None = None,
+                         tolerance: float | None = None) -> None:
+        """Store the start time (s); the stop time and tolerance are not used."""
+        self.start_time_s = float(start_time)
+
+    def exit_initialization_mode(self) -> None:
+        """Initialise the unit from its parameters and initial inputs."""
+        try:
+            self.unit.initialise(self.start_time_s, self.resources)
+        except Exception as exc:  # any unit error ends the instance (see module doc)
+            self._fail(exc)
+        self._initialised = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        """Advance the unit from ``current_time`` by ``step_size`` (s)."""
+        try:
+            self.unit.do_step(current_time, step_size)
+        except Exception as exc:
+            self._fail(exc)
+        return True
+
+    def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
+        """pythonfmu's model description, completed by
+        :func:`fmus.model_description.complete_model_description`."""
+        root = super().to_xml({} if model_options is None else model_options)
+        unit = self.unit
+        starts = [unit.discrete[vr] if vr in unit.discrete else float(unit.real[vr])
+                  for vr in range(len(unit.ports))]
+        return complete_model_description(
+            root, unit.ports, starts, description=self.model_text,
+            variable_step=self.variable_step)

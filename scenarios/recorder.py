@@ -1,0 +1,109 @@
+"""The master's recorder: preallocated time series of named channels.
+
+A run records every ``record_every``-th communication step into one preallocated
+array, so recording allocates nothing per step. Channels are named
+``"<unit>.<variable>"`` (e.g. ``"rotor.x_disk1"``, ``"amb1.fx"``,
+``"controller.i_y_amb1"``); times are ``t0 + k h`` from the integer step counter.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Recorder", "TimeSeries"]
+
+
+@dataclass(frozen=True)
+class TimeSeries:
+    """Recorded history of a run.
+
+    Attributes
+    ----------
+    t_s : ndarray (n,)
+        Sample times (s).
+    names : tuple of str
+        Channel names ``"<unit>.<variable>"``.
+    values : ndarray (n, n_channels)
+        Samples, SI units (the unit of each channel is in :attr:`units`).
+    units : tuple of str
+        SI unit of each channel (``"m"``, ``"N"``, ``"A"``, ``"T"``, ``"rad"`` ...).
+    """
+
+    t_s: np.ndarray
+    names: tuple[str, ...]
+    values: np.ndarray
+    units: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        if self.values.shape != (self.t_s.size, len(self.names)):
+            raise ValueError(
+                f"values must have shape ({self.t_s.size}, {len(self.names)}), "
+                f"got {self.values.shape}"
+            )
+        if len(self.units) != len(self.names):
+            raise ValueError("units must name one unit per channel")
+
+    def channel(self, name: str) -> np.ndarray:
+        """Samples of one channel (a view)."""
+        try:
+            k = self.names.index(name)
+        except ValueError:
+            raise KeyError(f"no channel {name!r}; recorded: {', '.join(self.names)}") from None
+        return self.values[:, k]
+
+    def has(self, name: str) -> bool:
+        """True when the channel was recorded."""
+        return name in self.names
+
+    def write_csv(self, path: str | Path) -> None:
+        """Write ``t_s`` and every channel, header ``name (unit)``, full precision."""
+        with Path(path).open("w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(["t (s)"] + [f"{n} ({u})" for n, u in zip(self.names, self.units,
+                                                                      strict=True)])
+            block = np.column_stack([self.t_s, self.values])
+            writer.writerows(block.tolist())
+
+
+class Recorder:
+    """Fills a :class:`TimeSeries` row by row; the buffer is allocated once.
+
+    Parameters
+    ----------
+    names, units : sequence of str
+        Channel names and SI units.
+    capacity : int
+        Maximum number of rows.
+    """
+
+    def __init__(self, names: Sequence[str], units: Sequence[str], capacity: int) -> None:
+        self.names = tuple(names)
+        self.units = tuple(units)
+        self._t = np.empty(capacity)
+        self._values = np.empty((capacity, len(self.names)))
+        self.rows = 0
+
+    @property
+    def row_buffer(self) -> np.ndarray:
+        """The next row to fill (a view); call :meth:`commit` after filling it."""
+        return self._values[self.rows]
+
+    def commit(self, t_s: float) -> None:
+        """Keep the row filled through :attr:`row_buffer` at time ``t_s``."""
+        self._t[self.rows] = t_s
+        self.rows += 1
+
+    @property
+    def full(self) -> bool:
+        """True when no row is left."""
+        return self.rows >= self._t.size
+
+    def series(self) -> TimeSeries:
+        """The rows recorded so far (copies)."""
+        n = self.rows
+        return TimeSeries(self._t[:n].copy(), self.names, self._values[:n].copy(), self.units)

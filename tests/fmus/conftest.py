@@ -1,0 +1,35 @@
+"""Fixtures of the FMU tests: the three FMUs, built once per session into a temporary folder.
+
+No ``__init__.py`` in this folder: as a package it would be named ``fmus`` and shadow
+the project's package.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from fmus.build import build_fmus
+
+
+@pytest.fixture(scope="session")
+def built_fmus(tmp_path_factory) -> dict[str, Path]:
+    """FMU path by model identifier (DualRotor, AMB, Controller), freshly built."""
+    dest = tmp_path_factory.mktemp("fmus")
+    started = time.perf_counter()
+    paths = build_fmus(dest, force=True)
+    print(f"\nbuilt {len(paths)} FMUs in {time.perf_counter() - started:.2f} s")
+    return paths
+
+
+@pytest.fixture
+def fmu_logger():
+    """A logger callback for fmpy and the messages it received: (status, text)."""
+    messages: list[tuple[int, str]] = []
+
+    def logger(component, instance, status, category, message) -> None:
+        messages.append((int(status), message.decode("utf-8", "replace")))
+
+    return logger, messages

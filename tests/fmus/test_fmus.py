@@ -1,0 +1,299 @@
+"""The DualRotor, AMB and Controller FMUs: valid, self-describing, and equal to their units.
+
+Each FMU runs alone under fmpy and must reproduce its unit class (or the physics
+function the unit wraps) to 1e-12: the FMU executes the same code on the same values.
+The error path (a unit exception -> fmi2Fatal with the message logged), several
+instances in one process, the FMU's own copy of the packages, and the build's
+rebuild-when-changed logic are tested too.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.simulation import instantiate_fmu
+from fmpy.validation import validate_fmu
+from numpy.testing import assert_allclose
+
+import fmus.build
+from amb_nmcm.force_law import linearize, make_force_law
+from controller.parameters import PIDParameters
+from controller.pid import DiscretePID
+from fmus.amb_unit import AMBUnit
+from fmus.build import FMUBuildError, build_fmus, fmu_paths
+from fmus.controller_unit import AXES, ControllerUnit
+from fmus.dual_rotor_unit import DualRotorUnit
+from fmus.model_description import package_version
+from fmus.ports import SI_UNITS
+from scenarios.model_file import load_model
+
+UNITS = {"DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit}
+H = 1.0e-4
+
+
+def _instance(path, logger=None):
+    """(FMU2Slave instantiated with loggingOn, value reference by name, unzip folder)."""
+    md = read_model_description(str(path))
+    unzipdir = extract(str(path))
+    fmu = instantiate_fmu(unzipdir, md, fmi_type="CoSimulation", debug_logging=True,
+                          logger=logger)
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}, unzipdir
+
+
+def _initialise(fmu, vr, reals=None):
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    for name, value in (reals or {}).items():
+        fmu.setReal([vr[name]], [value])
+    fmu.exitInitializationMode()
+
+
+@pytest.mark.parametrize("name", list(UNITS))
+def test_fmpy_validate_finds_no_problem(built_fmus, name):
+    assert validate_fmu(str(built_fmus[name])) == []
+
+
+@pytest.mark.parametrize("name", list(UNITS))
+def test_model_description_describes_every_variable(built_fmus, name):
+    """Value reference k = port k; a description everywhere; a declared SI unit on Reals."""
+    md = read_model_description(str(built_fmus[name]))
+    unit = UNITS[name]()
+    assert md.modelName == md.coSimulation.modelIdentifier == name
+    assert md.author == "MSDS project" and md.license == "MIT"
+    assert md.version == package_version()
+    assert "Python 3.11" in md.description and "numba" in md.description
+    assert float(md.defaultExperiment.stepSize) == H
+    assert md.coSimulation.canHandleVariableCommunicationStepSize == (name != "DualRotor")
+
+    units = {u.name: u.baseUnit for u in md.unitDefinitions}
+    for u, base in units.items():
+        assert {k: getattr(base, k) for k in SI_UNITS[u]} == SI_UNITS[u]
+    variables = sorted(md.modelVariables, key=lambda v: v.valueReference)
+    assert [v.name for v in variables] == [p.name for p in unit.ports]
+    assert [v.valueReference for v in variables] == list(range(len(unit.ports)))
+    for v, port in zip(variables, unit.ports, strict=True):
+        assert v.description == port.description
+        assert v.causality == port.causality and v.type == port.kind
+        if v.type == "Real":
+            assert v.unit == port.unit and v.unit in units
+            if v.start is not None:  # the XML start is the unit's default, to the bit
+                assert float(v.start) == unit.real[v.valueReference]
+    outputs = {v.name for v in md.modelVariables if v.causality == "output"}
+    calculated = {v.name for v in md.modelVariables if v.causality == "calculatedParameter"}
+    assert {u.variable.name for u in md.outputs} == outputs
+    assert {u.variable.name for u in md.initialUnknowns} == outputs | calculated
+
+
+@pytest.mark.parametrize("model", ["nmcm", "linear"])
+def test_amb_fmu_equals_force_law(built_fmus, model):
+    """fx, fy at x = 0.2 mm, i_y = 0.5 A; k_i, k_s after initialisation."""
+    result = simulate_fmu(str(built_fmus["AMB"]), stop_time=2 * H, output_interval=H,
+                          start_values={"x": 2e-4, "i_y": 0.5, "model": model},
+                          output=["fx", "fy", "k_i", "k_s"])
+    law = make_force_law(load_model().amb, model)
+    fx, fy = law.forces(2e-4, 0.0, 0.0, 0.5)
+    k_i, k_s = linearize(law)
+    assert abs(fx) > 1.0 and abs(fy) > 1.0
+    for column, expected in (("fx", fx), ("fy", fy), ("k_i", k_i), ("k_s", k_s)):
+        assert_allclose(result[column], expected, rtol=1e-12, atol=0.0, err_msg=column)
+
+
+def test_controller_fmu_equals_discrete_pid(built_fmus):
+    """Constant x_amb1 = 10 um over 10 steps of 0.1 ms: sample 0 at init, one per step."""
+    result = simulate_fmu(str(built_fmus["Controller"]), stop_time=10 * H, output_interval=H,
+                          start_values={"x_amb1": 1e-5})
+    pid = DiscretePID(PIDParameters(), H)
+    x = np.zeros(6)
+    x[0] = 1e-5
+    expected = np.array([pid.step(x).copy() for _ in range(11)])
+    assert len(result) == 11 and abs(expected[-1, 0]) > 0.1
+    for k, axis in enumerate(AXES):
+        assert_allclose(result[f"i_{axis}"], expected[:, k], rtol=1e-12, atol=0.0)
+
+
+def test_dual_rotor_fmu_equals_unit(built_fmus):
+    """Unbalance response at 200 / 240 rad/s, no AMB force, 0.05 s at 0.1 ms steps."""
+    result = simulate_fmu(str(built_fmus["DualRotor"]), stop_time=0.05, output_interval=H,
+                          start_values={"omega_inner": 200.0, "omega_outer": 240.0},
+                          output=["x_disk2"])
+    unit = DualRotorUnit()
+    unit.set("omega_inner", 200.0)
+    unit.set("omega_outer", 240.0)
+    unit.initialise(0.0, None)
+    native = [unit.get("x_disk2")]
+    for n in range(500):
+        unit.do_step(n * H, H)
+        native.append(unit.get("x_disk2"))
+    native = np.array(native)
+    assert len(result) == 501 and np.max(np.abs(native)) > 1e-7
+    assert_allclose(result["x_disk2"], native, rtol=1e-12, atol=1e-12 * np.max(np.abs(native)))
+
+
+def test_bad_parameter_raises_and_logs_the_variable(built_fmus, fmu_logger):
+    logger, messages = fmu_logger
+    unzipdir = extract(str(built_fmus["Controller"]))  # simulate_fmu leaves its own
+    with pytest.raises(FMICallException) as caught:
+        simulate_fmu(str(unzipdir), stop_time=H, debug_logging=True, logger=logger,
+                     start_values={"sample_time": -1.0})
+    shutil.rmtree(unzipdir, ignore_errors=True)
+    assert caught.value.function == "fmi2ExitInitializationMode"
+    assert any("parameter sample_time must be finite > 0, got -1.0" in text
+               for _, text in messages), messages
+
+
+def test_step_error_raises_in_do_step_and_instance_can_be_freed(built_fmus, fmu_logger):
+    """The DualRotor refuses a changed step; terminating and freeing the instance after
+    fmi2Fatal, as the master's clean-up does, does not corrupt memory."""
+    logger, messages = fmu_logger
+    fmu, vr, unzipdir = _instance(built_fmus["DualRotor"], logger)
+    _initialise(fmu, vr)
+    fmu.doStep(0.0, H)
+    with pytest.raises(FMICallException) as caught:
+        fmu.doStep(H, 2 * H)
+    assert caught.value.function == "fmi2DoStep"
+    assert any("communication step changed" in text for _, text in messages), messages
+    fmu.terminate()
+    fmu.freeInstance()
+    shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def test_parameter_set_after_initialisation_is_refused(built_fmus, fmu_logger):
+    logger, messages = fmu_logger
+    fmu, vr, unzipdir = _instance(built_fmus["Controller"], logger)
+    _initialise(fmu, vr)
+    with pytest.raises(FMICallException) as caught:
+        fmu.setReal([vr["kp"]], [1.0])
+    assert caught.value.function == "fmi2SetReal"
+    assert any("parameter kp is fixed" in text for _, text in messages), messages
+    fmu.terminate()
+    fmu.freeInstance()
+    shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def test_three_amb_instances_in_one_process(built_fmus):
+    """The master runs one AMB instance per bearing."""
+    law = make_force_law(load_model().amb)
+    fmus_ = []
+    for x in (1e-4, 2e-4, -1e-4):
+        fmu, vr, unzipdir = _instance(built_fmus["AMB"])
+        _initialise(fmu, vr, {"x": x})
+        fmus_.append((fmu, vr, unzipdir, x))
+    for fmu, vr, _, x in fmus_:
+        fmu.doStep(0.0, H)
+        assert fmu.getReal([vr["fx"]])[0] == pytest.approx(law.forces(x, 0.0, 0.0, 0.0)[0],
+                                                           rel=1e-12)
+    for fmu, _, unzipdir, _ in fmus_:
+        fmu.terminate()
+        fmu.freeInstance()
+        shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+_SELF_CONTAINED = textwrap.dedent("""
+    import json, shutil, sys
+    from fmpy import extract, read_model_description, simulate_fmu
+    from fmpy.simulation import instantiate_fmu
+    controller, amb = sys.argv[1:3]
+    # first FMU: its packages are imported from a copy fmpy deletes after the run
+    simulate_fmu(controller, stop_time=1e-3, output_interval=1e-4)
+    md = read_model_description(amb)
+    unzipdir = extract(amb)
+    fmu = instantiate_fmu(unzipdir, md, fmi_type="CoSimulation")
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.setReal([vr["x"]], [2e-4])
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 1e-4)
+    fx = fmu.getReal([vr["fx"]])[0]
+    names = ("pythonfmu", "fmus.slave", "amb_nmcm", "rotor_fe", "scenarios.model_file")
+    files = {n: sys.modules[n].__file__ for n in names}
+    fmu.terminate()
+    fmu.freeInstance()
+    print(json.dumps({"unzipdir": str(unzipdir), "files": files, "fx": fx}))
+    shutil.rmtree(unzipdir, ignore_errors=True)
+""")
+
+
+def test_fmu_runs_its_own_copy_of_the_packages(built_fmus, tmp_path):
+    """In a fresh process the FMU imports the packages from its resources folder, even
+    after another FMU imported them from a folder deleted since."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    out = subprocess.run(
+        [sys.executable, "-c", _SELF_CONTAINED, str(built_fmus["Controller"]),
+         str(built_fmus["AMB"])], cwd=tmp_path, env=env, capture_output=True, text=True,
+        timeout=120, check=True)
+    report = json.loads(out.stdout.strip().splitlines()[-1])
+    resources = os.path.realpath(os.path.join(report["unzipdir"], "resources"))
+    for name, path in report["files"].items():
+        assert os.path.realpath(path).startswith(resources + os.sep), (name, path)
+    fx = make_force_law(load_model().amb).forces(2e-4, 0.0, 0.0, 0.0)[0]
+    assert report["fx"] == pytest.approx(fx, rel=1e-12)
+
+
+# -- build ------------------------------------------------------------------------------
+
+def _copy_sources(root):
+    for package in ("rotor_fe", "amb_nmcm", "controller", "fmus", "scenarios"):
+        shutil.copytree(fmus.build.REPO_ROOT / package, root / package,
+                        ignore=shutil.ignore_patterns("__pycache__"))
+
+
+def _guid(path):
+    return read_model_description(str(path)).guid  # a new GUID at every build
+
+
+def test_build_rebuilds_only_when_the_sources_change(tmp_path, monkeypatch):
+    root, dest = tmp_path / "repo", tmp_path / "out"
+    _copy_sources(root)
+    monkeypatch.setattr(fmus.build, "REPO_ROOT", root)
+    path_before = list(sys.path)
+    paths = build_fmus(dest)
+    assert sys.path == path_before and "fmu_amb" not in sys.modules
+    assert paths == fmu_paths(dest) and all(p.is_file() for p in paths.values())
+    manifest = json.loads((dest / "manifest.json").read_text())
+    assert manifest["sha256"] == fmus.build.source_digest(root)
+    guids = {n: _guid(p) for n, p in paths.items()}
+
+    # unchanged content (touched, files not shipped, caches): nothing rebuilt
+    os.utime(root / "rotor_fe" / "newmark.py")
+    (root / "scenarios" / "cli.py").write_text("# not shipped\n")
+    (root / "fmus" / "__pycache__").mkdir(exist_ok=True)
+    (root / "fmus" / "__pycache__" / "junk.pyc").write_bytes(b"\0")
+    build_fmus(dest)
+    assert {n: _guid(p) for n, p in paths.items()} == guids
+    assert json.loads((dest / "manifest.json").read_text()) == manifest
+
+    # a changed source, model file or a missing FMU: all rebuilt
+    for change in (lambda: _append(root / "rotor_fe" / "newmark.py"),
+                   lambda: _append(root / "scenarios" / "models" / "reference_msds.toml"),
+                   lambda: paths["AMB"].unlink()):
+        change()
+        build_fmus(dest)
+        new = {n: _guid(p) for n, p in paths.items()}
+        assert all(new[n] != guids[n] for n in paths)
+        guids = new
+    build_fmus(dest, force=True)
+    assert all(_guid(p) != guids[n] for n, p in paths.items())
+
+
+def _append(path):
+    with path.open("a") as f:
+        f.write("\n# changed\n")
+
+
+def test_build_without_platform_binary_fails_clearly(tmp_path, monkeypatch):
+    from pythonfmu.builder import FmuBuilder
+
+    monkeypatch.setattr(FmuBuilder, "has_binary", staticmethod(lambda: False))
+    with pytest.raises(FMUBuildError, match="no FMU binary for platform"):
+        build_fmus(tmp_path, force=True)
+    assert issubclass(FMUBuildError, RuntimeError)
