@@ -3,6 +3,8 @@
 ``msds run [SCENARIO] [--backend fmu|native] [--out DIR]``
     Co-simulate a scenario (default: paper Fig. 10, both AMB models) and write the
     time series, ``summary.json`` and figures to DIR (default ``out/<scenario>``).
+``msds sweep SCENARIO --param NAME --values ...`` and ``msds paper [FIG ...]``
+    Parameter sweeps and the paper's studies (see :mod:`scenarios.sweep_command`).
 ``msds build [--force]``
     Build the DualRotor, AMB and Controller FMUs into ``build/fmus`` (``msds run``
     does this itself when a source or the model data changed).
@@ -40,6 +42,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="FMUs through fmpy (default) or the same units in process")
     run.add_argument("--out", type=Path, help="output folder (default out/<scenario name>)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    from scenarios.sweep_command import add_parsers
+
+    add_parsers(sub)
     build = sub.add_parser("build", help="build the FMUs into build/fmus")
     build.add_argument("--force", action="store_true", help="rebuild even if up to date")
     build.add_argument("--dest", type=Path, help="folder (default build/fmus)")
@@ -156,7 +161,10 @@ def main(argv: list[str] | None = None) -> int:
     from scenarios.backends import UnitCallError
 
     args = _parser().parse_args(argv)
-    commands = {"run": _run, "build": _build, "physics": _physics, "modes": _modes}
+    from scenarios.sweep_command import paper_command, sweep_command
+
+    commands = {"run": _run, "build": _build, "physics": _physics, "modes": _modes,
+                "sweep": sweep_command, "paper": paper_command}
     try:
         return commands[args.command](args)
     except (ModelFileError, ValueError) as exc:

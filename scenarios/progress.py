@@ -21,16 +21,20 @@ class ProgressBar:
 
 
 @contextmanager
-def progress_bar(total: int, label: str, enabled: bool = True,
-                 unit: str = "step") -> Iterator[ProgressBar]:
-    """A bar with done/total, rate and ETA on stderr; silent when ``enabled`` is False."""
+def progress_bar(total: int | None, label: str, enabled: bool = True, unit: str = "step",
+                 initial: int = 0) -> Iterator[ProgressBar]:
+    """A bar with done/total, rate and ETA on stderr; silent when ``enabled`` is False.
+
+    ``initial`` items are done already (a resumed sweep): they count in done/total but not
+    in the rate and ETA.
+    """
     if not enabled:
         yield ProgressBar(None)
         return
     from tqdm import tqdm
 
-    bar = tqdm(total=total, desc=label, unit=unit, unit_scale=True, leave=True,
-               mininterval=0.5, dynamic_ncols=True)
+    bar = tqdm(total=total, desc=label, unit=unit, unit_scale=unit == "step", leave=True,
+               mininterval=0.5, dynamic_ncols=True, initial=initial)
     try:
         yield ProgressBar(bar)
     finally:
