@@ -28,13 +28,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import Normalize
-from matplotlib.figure import Figure
 from scipy.optimize import linear_sum_assignment
 
 from controller.closed_loop import ConventionalMSDS, closed_loop_state_space
 from rotor_fe.elements import DOFS_PER_NODE
+from scenarios.figure_canvas import new_figure, save_png
 
 __all__ = [
     "ClosedLoopCampbell",
@@ -45,7 +44,6 @@ __all__ = [
     "plot_closed_loop_campbell",
 ]
 
-DPI = 120
 _RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
 _WHIRL_SHORT = {"forward": "fwd", "backward": "bwd"}
 
@@ -321,8 +319,7 @@ def plot_closed_loop_campbell(
     if critical is None:
         critical = critical_speeds(campbell, speed_ratio)
     w = campbell.omega_inner_rad_s
-    fig = Figure(figsize=(13.0, 7.0), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = new_figure(13.0, 7.0)
     ax, side = fig.subplots(1, 2, width_ratios=(1.0, 0.3))
     zeta = campbell.damping_ratios
     finite = zeta[np.isfinite(zeta)]
@@ -381,7 +378,4 @@ def plot_closed_loop_campbell(
                                                lambda x: x / _RPM_PER_RAD_S))
     top.set_xlabel("inner rotor speed (rpm)")
     fig.suptitle(f"{title}, $r_s$ = {speed_ratio:g}", fontsize=11)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
-    return path
+    return save_png(fig, path)

@@ -26,12 +26,12 @@ from pathlib import Path
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import PolyCollection
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.transforms import blended_transform_factory
 
+from scenarios.figure_canvas import new_figure, save_png, tex
 from scenarios.harmonics import combination_frequencies
 
 __all__ = [
@@ -39,7 +39,6 @@ __all__ = [
     "plot_component_trends", "plot_stable_area", "plot_waterfall_3d", "plot_waterfalls",
 ]
 
-DPI = 120
 _RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
 _CMAP = "magma"
 
@@ -111,23 +110,6 @@ def cell_edges(values: np.ndarray) -> np.ndarray:
     return np.concatenate([[first], 0.5 * (v[1:] + v[:-1]), [last]])
 
 
-def _figure(width_in: float, height_in: float, layout: str | None = "constrained") -> Figure:
-    fig = Figure(figsize=(width_in, height_in), layout=layout)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _save(fig: Figure, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
-    return path
-
-
-def _tex(label: str) -> str:
-    return f"${label}$"
-
-
 def _cbar_label(decades: float) -> str:
     return f"amplitude (µm), log scale (floor $10^{{-{decades:g}}}$ × max)"
 
@@ -185,7 +167,7 @@ def _draw_map(ax: Axes, freq_hz: np.ndarray, param: np.ndarray, amp_um: np.ndarr
         style = ({"color": "#7fdcff", "lw": 1.0, "ls": "-", "alpha": 0.85} if line.primary
                  else {"color": "white", "lw": 0.6, "ls": (0, (4, 3)), "alpha": 0.6})
         ax.plot(x, y, **style, gid=f"line:{line.label}")
-        text = {"s": _tex(line.label), "fontsize": 7.5,
+        text = {"s": tex(line.label), "fontsize": 7.5,
                 "fontweight": "bold" if line.primary else "normal"}
         if not (x.size and np.isfinite(x[-1])):
             continue
@@ -222,7 +204,7 @@ def _waterfall_figure(param_values: np.ndarray, param_label: str,
     norm = _norm(amps, decades)
     ncols = max(1, min(ncols, len(panels)))
     nrows = math.ceil(len(panels) / ncols)
-    fig = _figure(5.6 * ncols + 1.2, 4.4 * nrows + 0.6)
+    fig = new_figure(5.6 * ncols + 1.2, 4.4 * nrows + 0.6)
     axes = fig.subplots(nrows, ncols, squeeze=False, sharey=True).ravel()
     for k, (ax, panel, amp) in enumerate(zip(axes, panels, amps, strict=False)):
         mesh = _draw_map(ax, np.asarray(panel.freq_hz), p, amp, norm, lines, f_max)
@@ -275,7 +257,7 @@ def plot_waterfalls(path: str | Path, param_values: np.ndarray, param_label: str
     ncols : int
         Panels per row.
     """
-    return _save(_waterfall_figure(param_values, param_label, panels, f_inner_hz,
+    return save_png(_waterfall_figure(param_values, param_label, panels, f_inner_hz,
                                    f_outer_hz, max_order, title, decades, f_max_hz, ncols),
                  path)
 
@@ -299,7 +281,7 @@ def plot_waterfall_3d(path: str | Path, param_values: np.ndarray, param_label: s
     floor, ceil = np.log10(norm.vmin), np.log10(norm.vmax)
     rows = np.flatnonzero(np.isfinite(p))
     rows = rows[np.argsort(p[rows], kind="stable")]
-    fig = _figure(9.0, 6.5, layout=None)
+    fig = new_figure(9.0, 6.5, layout=None)
     ax = fig.add_subplot(projection="3d")
     log_amp = np.log10(np.clip(amp, norm.vmin, None))
     verts = [[(f[0], floor), *zip(f, log_amp[r], strict=True), (f[-1], floor)] for r in rows]
@@ -315,7 +297,7 @@ def plot_waterfall_3d(path: str | Path, param_values: np.ndarray, param_label: s
             ax.plot(line.frequency_hz, p[rows], z, color="C3" if line.primary else "0.4",
                     lw=1.4 if line.primary else 0.8, zorder=10)
             ax.text(line.frequency_hz[-1], p[rows][-1], z[-1] + 0.05 * (ceil - floor),
-                    _tex(line.label), fontsize=8, color="C3", zorder=11)
+                    tex(line.label), fontsize=8, color="C3", zorder=11)
     ax.set_xlim(0.0, f[-1])
     ax.set_ylim(*cell_edges(p[rows])[[0, -1]])
     ax.set_zlim(floor, ceil + 0.1 * (ceil - floor))
@@ -325,7 +307,7 @@ def plot_waterfall_3d(path: str | Path, param_values: np.ndarray, param_label: s
     ax.view_init(elev=28.0, azim=-62.0)
     fig.suptitle(title or f"{panel.title}: amplitude spectra over {param_label}", fontsize=11)
     fig.subplots_adjust(left=0.0, right=0.95, bottom=0.02, top=0.95)
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_component_trends(path: str | Path, param_values: np.ndarray, param_label: str,
@@ -356,7 +338,7 @@ def plot_component_trends(path: str | Path, param_values: np.ndarray, param_labe
              for k in series}
     models = list(dict.fromkeys(m for m, _ in split.values()))
     comps = list(dict.fromkeys(c for _, c in split.values()))
-    fig = _figure(9.0, 5.5)
+    fig = new_figure(9.0, 5.5)
     ax = fig.add_subplot()
     shown = [threshold_percent]
     for label, values in series.items():
@@ -369,7 +351,7 @@ def plot_component_trends(path: str | Path, param_values: np.ndarray, param_labe
         j = models.index(model) % 4
         ax.plot(p[order], v, ls=("-", "--", ":", "-.")[j], marker="os^D"[j], ms=4, lw=1.2,
                 color=f"C{comps.index(comp) % 10}",
-                label=f"{model} {_tex(comp)}".strip() if "f_" in comp else label)
+                label=f"{model} {tex(comp)}".strip() if "f_" in comp else label)
     ax.axhline(threshold_percent, color="k", ls="--", lw=0.9,
                label=f"{threshold_percent:g} % of the $f_i$ amplitude")
     ax.set_yscale("log")
@@ -379,7 +361,7 @@ def plot_component_trends(path: str | Path, param_values: np.ndarray, param_labe
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(fontsize=8, ncols=max(1, len(models)), loc="best", framealpha=0.9)
     fig.suptitle(title or f"Combination components against {param_label}", fontsize=11)
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_stable_area(path: str | Path, speeds_rad_s: np.ndarray,
@@ -408,7 +390,7 @@ def plot_stable_area(path: str | Path, speeds_rad_s: np.ndarray,
     w = np.asarray(speeds_rad_s, dtype=float)
     order = np.argsort(w, kind="stable")
     w = w[order]
-    fig = _figure(9.0, 5.8)
+    fig = new_figure(9.0, 5.8)
     ax = fig.add_subplot()
     top = 0.0
     for k, (model, (stable, unstable)) in enumerate(areas.items()):
@@ -439,4 +421,4 @@ def plot_stable_area(path: str | Path, speeds_rad_s: np.ndarray,
         "inner rotor speed (rpm)")
     fig.suptitle(title or "Stable operating area: largest load with a stable steady state",
                  fontsize=11)
-    return _save(fig, path)
+    return save_png(fig, path)

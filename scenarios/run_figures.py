@@ -19,11 +19,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from amb_nmcm.capacity import BearingCapacityCurves
+from scenarios.figure_canvas import new_figure, save_png, tex
 from scenarios.recorder import TimeSeries
 from scenarios.run_analysis import RunAnalysis
 from scenarios.steady_state import (
@@ -39,21 +38,7 @@ __all__ = [
     "write_run_figures",
 ]
 
-DPI = 120
 _NODE = {p: k + 1 for k, p in enumerate(PROBES)}
-
-
-def _figure(width_in: float, height_in: float) -> Figure:
-    fig = Figure(figsize=(width_in, height_in), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _save(fig: Figure, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
-    return path
 
 
 def _length_unit(values_m: np.ndarray) -> tuple[float, str]:
@@ -84,7 +69,7 @@ def plot_time_history(series: TimeSeries, probe: str, path: str | Path,
     t = series.t_s
     xy = [series.channel(f"rotor.{ax}_{probe}") for ax in "xy"]
     factor, unit = _length_unit(np.concatenate(xy))
-    fig = _figure(9.0, 5.5)
+    fig = new_figure(9.0, 5.5)
     axes = fig.subplots(2, 1, sharex=True)
     for ax, name, v, colour in zip(axes, "xy", xy, ("C0", "C1"), strict=True):
         ax.plot(t, v * factor, lw=0.6, color=colour, label=name)
@@ -106,7 +91,7 @@ def plot_time_history(series: TimeSeries, probe: str, path: str | Path,
         f" — steady from t = {steady.settle_time_s:.3g} s" if steady.settled
         else " — not settled")
     fig.suptitle(f"{_probe_title(probe)}: displacement{state}", x=0.02, ha="left")
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_orbits(series: TimeSeries, path: str | Path, fit_start_s: float,
@@ -128,7 +113,7 @@ def plot_orbits(series: TimeSeries, path: str | Path, fit_start_s: float,
         panel.
     """
     keep = series.t_s >= fit_start_s
-    fig = _figure(10.0, 10.0)
+    fig = new_figure(10.0, 10.0)
     axes = fig.subplots(3, 3)
     for ax, probe in zip(axes.ravel(), PROBES, strict=True):
         ax.set_title(_probe_title(probe), fontsize=10)
@@ -162,16 +147,12 @@ def plot_orbits(series: TimeSeries, path: str | Path, fit_start_s: float,
         fig.legend(list(legend.values()), list(legend), loc="outside lower center",
                    ncols=len(legend), fontsize=9)
     fig.suptitle(f"Shaft-centre orbits, t ≥ {fit_start_s:.3g} s (y vertical)")
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _circle(radius: float) -> Circle:
     return Circle((0.0, 0.0), radius, fill=False, ls="--", color="C3", lw=1.0,
                   label="touchdown clearance")
-
-
-def _tex(label: str) -> str:
-    return f"${label}$"
 
 
 def plot_spectrum(series: TimeSeries, probe: str, path: str | Path,
@@ -205,7 +186,7 @@ def plot_spectrum(series: TimeSeries, probe: str, path: str | Path,
         fit = tuple(fit_components(t, series.channel(f"rotor.{ax}_{probe}")[keep],
                                    f_inner_hz, f_outer_hz) for ax in "xy")
     f_max = 4.0 * max(f_inner_hz, f_outer_hz)
-    fig = _figure(10.0, 7.0)
+    fig = new_figure(10.0, 7.0)
     axes = fig.subplots(2, 1, sharex=True)
     for ax, name, comp in zip(axes, "xy", fit, strict=True):
         freq, amp = amplitude_spectrum(t, series.channel(f"rotor.{name}_{probe}")[keep])
@@ -218,7 +199,7 @@ def plot_spectrum(series: TimeSeries, probe: str, path: str | Path,
         ax.plot([c.frequency_hz for c in marks], [1e6 * max(c.amplitude, 1e-30) for c in marks],
                 "o", mfc="none", color="C3", ms=5, label="least-squares fit")
         for c in labelled:
-            ax.annotate(_tex(c.label), (c.frequency_hz, 1e6 * c.amplitude),
+            ax.annotate(tex(c.label), (c.frequency_hz, 1e6 * c.amplitude),
                         xytext=(0, 6), textcoords="offset points", rotation=90,
                         ha="center", va="bottom", fontsize=8)
         for f in (f_inner_hz, f_outer_hz):
@@ -233,7 +214,7 @@ def plot_spectrum(series: TimeSeries, probe: str, path: str | Path,
     axes[-1].set_xlabel("frequency (Hz)")
     fig.suptitle(f"{_probe_title(probe)}: spectrum over t ≥ {fit_start_s:.3g} s "
                  f"($f_i$ = {f_inner_hz:.2f} Hz, $f_o$ = {f_outer_hz:.2f} Hz)")
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _axis_name(channel: str) -> str:
@@ -261,7 +242,7 @@ def plot_current(series: TimeSeries, path: str | Path, channel: str = "controlle
         Current limit (A).
     """
     t, i = series.t_s, series.channel(channel)
-    fig = _figure(9.0, 5.5)
+    fig = new_figure(9.0, 5.5)
     axes = fig.subplots(2, 1)
     zoom = t >= t[-1] - 0.2
     for ax, keep, what in ((axes[0], slice(None), "whole run"), (axes[1], zoom, "last 0.2 s")):
@@ -277,7 +258,7 @@ def plot_current(series: TimeSeries, path: str | Path, channel: str = "controlle
     fig.legend(*axes[0].get_legend_handles_labels(), loc="outside upper right", ncols=2,
                fontsize=8)
     fig.suptitle(f"{_axis_name(channel)} control current", x=0.02, ha="left")
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_force_current(series: TimeSeries, path: str | Path,
@@ -301,7 +282,7 @@ def plot_force_current(series: TimeSeries, path: str | Path,
         Start of the fit window (s); the whole run when None.
     """
     keep = series.t_s >= (series.t_s[0] if fit_start_s is None else fit_start_s)
-    fig = _figure(4.2 * len(amb_labels), 4.2)
+    fig = new_figure(4.2 * len(amb_labels), 4.2)
     axes = np.atleast_1d(fig.subplots(1, len(amb_labels), squeeze=False)[0])
     for ax, amb in zip(axes, amb_labels, strict=True):
         ax.set_title(f"AMB {amb[3:]}" if amb.startswith("amb") else amb)
@@ -325,7 +306,7 @@ def plot_force_current(series: TimeSeries, path: str | Path,
         axes[0].legend(loc="upper left", fontsize=7)
     span = "whole run" if fit_start_s is None else f"t ≥ {fit_start_s:.3g} s"
     fig.suptitle(f"AMB force against control current ({span}) on the bearing-capacity curves")
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def write_run_figures(series: TimeSeries, analysis: RunAnalysis, out_dir: str | Path,

@@ -11,13 +11,12 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import stft
 
+from scenarios.figure_canvas import new_figure, save_png
 from scenarios.paper_figures import (
     _cbar_label,
     _draw_map,
     _f_max,
-    _figure,
     _norm,
-    _save,
     combination_lines,
 )
 
@@ -87,7 +86,7 @@ def plot_runup_waterfall(path: str | Path, t_s: np.ndarray, omega_inner_rad_s: n
     freq, omega, amp = runup_spectra(t_s, omega_inner_rad_s, x_m, window_s, overlap)
     fi = omega / (2.0 * np.pi)
     fo = abs(speed_ratio) * fi
-    fig = _figure(9.0, 6.5)
+    fig = new_figure(9.0, 6.5)
     ax = fig.add_subplot()
     norm = _norm([1e6 * amp], decades)
     mesh = _draw_map(ax, freq, omega, 1e6 * amp, norm, combination_lines(fi, fo, max_order),
@@ -98,4 +97,4 @@ def plot_runup_waterfall(path: str | Path, t_s: np.ndarray, omega_inner_rad_s: n
     ax.set_title(f"Hann window {window_s:g} s ({1.0 / window_s:.2g} Hz bins), "
                  f"{100 * overlap:.0f} % overlap, $r_s$ = {speed_ratio:g}", fontsize=9, pad=34)
     fig.suptitle(title or "Run-up: short-time spectra of the displacement", fontsize=11)
-    return _save(fig, path)
+    return save_png(fig, path)
