@@ -173,6 +173,10 @@ def main(argv: list[str] | None = None) -> int:
     except UnitCallError as exc:
         print(f"msds: error: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("msds: interrupted; every finished point is kept in the output's points/ "
+              "folder, run the same command again to resume", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
