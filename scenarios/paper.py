@@ -29,7 +29,7 @@ __all__ = ["FIGURES", "PaperSettings", "SinglePoint", "paper_chains", "run_paper
 
 #: Figures ``msds paper`` knows, in the order they are made.
 FIGURES = ("fig5", "fig9", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15", "fig16",
-           "campbell", "runup")
+           "outer_load", "campbell", "runup")
 MODELS = ("nmcm", "linear")
 UNLOADED_SCENARIO = DEFAULT_SCENARIO_FILE.with_name("fig9_unloaded.toml")
 
@@ -141,6 +141,9 @@ def paper_chains(figures: tuple[str, ...], settings: PaperSettings, out_dir: Pat
         chains += [SinglePoint(_point("fig16", {**stop, "controller.kd_s": kd}, "nmcm",
                                       settings))
                    for kd in settings.kd_values]
+    if "outer_load" in wanted:  # Conclusion 1: a loaded outer-rotor disk (disk 3)
+        chains += [SinglePoint(_point("outer", {**stop, "load.disk": 3, "load.force_n": 200.0},
+                                      m, settings)) for m in MODELS]
     if "fig15" in wanted:
         for m in MODELS:
             for w in settings.area_speeds_rad_s:

@@ -188,6 +188,20 @@ def _c_fig16b(f: dict) -> Verdict:
     return ("supported" if len(fall) == 2 else ("partly" if fall else "not supported")), text
 
 
+def _c_outer(f: dict) -> Verdict:
+    o = f["outer_load"]
+    n, lin = o["nmcm"], o["linear"]
+    combos = ("f_o-f_i", "f_o+f_i", "2f_i", "2f_o")
+    strong = [c for c in combos if _nan(n[f"disk4_{c}"]) > 0.005]
+    lin_max = max(_nan(lin[f"{p}_{c}"]) for p in ("disk1", "disk4") for c in combos)
+    text = ("200 N on disk 3 (outer rotor), NMCM at disk 4: "
+            + ", ".join(f"{c} {_pct(n[f'disk4_{c}'])}" for c in combos)
+            + "; at disk 1: " + ", ".join(f"{c} {_pct(n[f'disk1_{c}'])}" for c in combos)
+            + f"; linear law: largest {_pct(lin_max)}. Smaller than with disk 1 loaded: disk 3 "
+              "shares its load between AMB 2 and AMB 3.")
+    return ("supported" if len(strong) >= 2 and lin_max < 5e-4 else "partly"), text
+
+
 #: (id, figure key in paper_results, the paper's claim, evaluator)
 CLAIMS: tuple[tuple[str, str, str, Callable[[dict], Verdict]], ...] = (
     ("Fig. 9", "fig9_12", "Without load both systems respond alike, with only f_i and f_o.",
@@ -204,6 +218,8 @@ CLAIMS: tuple[tuple[str, str, str, Callable[[dict], Verdict]], ...] = (
      "and f_o.", _c_fig13),
     ("Fig. 14", "fig14", "The combination components depend on the speed and are strongest "
      "between about 150–200 and 270–320 rad/s.", _c_fig14),
+    ("Conclusion 1", "outer_load", "Loading an outer-rotor disk gives the same kind of "
+     "response: combination frequencies in the NMCM, none in the linear system.", _c_outer),
     ("Fig. 15, Conclusion 1", "fig15", "The largest stable load varies with speed, and the "
      "NMCM's stable area is smaller (its stability is worse).", _c_fig15),
     ("Fig. 16a, Conclusion 2", "fig16_kp", "A larger K_P increases the amplitude and the 2f_i, "

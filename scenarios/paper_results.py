@@ -271,6 +271,12 @@ def collect_results(figures: tuple[str, ...], settings: Any, chains: list[Any],
         found["fig16_kd"] = _waterfall(out / "fig16b_kd_waterfall", "controller.kd_s",
                                        "K_D (s)", {"nmcm": _sweep(rows, "controller.kd_s", "nmcm")},
                                        ("disk1",), "Fig. 16b: spectra against K_D")
+    if "outer_load" in wanted:
+        found["outer_load"] = {
+            r["amb_model"]: {"verdict": r["verdict"]["status"],
+                             **{f"{p}_{c}": _stable_ratio(r, c, p) for p in ("disk1", "disk4")
+                                for c in COMBINATIONS}}
+            for r in _by_study(chains, histories, "outer")}
     if "fig15" in wanted:
         found["fig15"] = _fig15(chains, histories, out, settings)
     if "campbell" in wanted:
