@@ -27,7 +27,7 @@ from rotor_fe.newmark import DEFAULT_BETA, DEFAULT_GAMMA
 from rotor_fe.parameters import RotorModel, Unbalance
 from rotor_fe.transient import DualRotorStepper
 
-__all__ = ["PROBES", "DualRotorUnit", "probe_nodes"]
+__all__ = ["PROBES", "DualRotorUnit", "probe_nodes", "rotor_unbalance"]
 
 #: Probe names, in output order.
 PROBES = ("amb1", "amb2", "amb3", "disk1", "disk2", "disk3", "disk4", "isb_inner", "isb_outer")
@@ -40,20 +40,19 @@ _PROBE_TEXT = {
 }
 
 
+def rotor_unbalance(rotor: RotorModel, inner: bool) -> Unbalance | None:
+    """The first unbalance of the model on a disk of the inner (or outer) rotor, if any;
+    the one the unit's ``unbalance_inner_*`` (``unbalance_outer_*``) parameters replace."""
+    nodes = rotor.inner_shaft.nodes if inner else rotor.outer_shaft.nodes
+    return next((u for u in rotor.unbalances if rotor.disk(u.disk).node in nodes), None)
+
+
 def _reference_unbalance(inner: bool) -> tuple[float, float]:
     """(eccentricity_m, phase_rad) of the reference model's unbalance on one rotor."""
     from scenarios.model_file import load_model
 
-    rotor = load_model().rotor
-    return _rotor_unbalance(rotor, inner)
-
-
-def _rotor_unbalance(rotor: RotorModel, inner: bool) -> tuple[float, float]:
-    nodes = rotor.inner_shaft.nodes if inner else rotor.outer_shaft.nodes
-    for u in rotor.unbalances:
-        if rotor.disk(u.disk).node in nodes:
-            return u.eccentricity_m, u.phase_rad
-    return 0.0, 0.0
+    u = rotor_unbalance(load_model().rotor, inner)
+    return (0.0, 0.0) if u is None else (u.eccentricity_m, u.phase_rad)
 
 
 def _ports() -> tuple[Port, ...]:
@@ -135,15 +134,13 @@ class DualRotorUnit(CoSimUnit):
             prefix = "unbalance_inner" if inner else "unbalance_outer"
             e = self.real_parameter(f"{prefix}_eccentricity", 0.0)
             phase = self.real_parameter(f"{prefix}_phase")
-            nodes = rotor.inner_shaft.nodes if inner else rotor.outer_shaft.nodes
-            disk = next((u.disk for u in rotor.unbalances if rotor.disk(u.disk).node in nodes),
-                        None)
-            if disk is None and e > 0.0:
+            modelled = rotor_unbalance(rotor, inner)
+            if modelled is None and e > 0.0:
                 raise UnitParameterError(
                     f"DualRotor: parameter {prefix}_eccentricity: the model has no unbalanced "
                     "disk on that rotor")
-            if disk is not None:
-                unbalances.append(Unbalance(disk, e, phase))
+            if modelled is not None:
+                unbalances.append(Unbalance(modelled.disk, e, phase))
         return dataclasses.replace(rotor, unbalances=tuple(unbalances))
 
     def initialise(self, start_time_s: float, resources_dir: str | None) -> None:

@@ -28,7 +28,13 @@ from scenarios.model_file import MSDSModel, load_model
 from scenarios.run_analysis import RunAnalysis, analyse_run
 from scenarios.scenario_file import Scenario
 from scenarios.system_description import SystemDescription, load_system
-from scenarios.units_setup import close_all, controller_parameters, open_units, operation_signals
+from scenarios.units_setup import (
+    close_all,
+    controller_parameters,
+    open_units,
+    operation_signals,
+    start_speeds,
+)
 
 __all__ = ["ModelRun", "prepare", "run_model", "run_scenario"]
 
@@ -96,20 +102,13 @@ def run_model(scenario: Scenario, amb_model: str, backend: str, model: MSDSModel
     return result, stiffness
 
 
-def _speeds(scenario: Scenario, model: MSDSModel) -> tuple[float, float]:
-    op = scenario.operation
-    wi = op.omega_inner_rad_s if op.omega_inner_rad_s is not None else \
-        model.operation.omega_inner_rad_s
-    ratio = op.speed_ratio if op.speed_ratio is not None else model.operation.speed_ratio
-    return wi, ratio * wi
-
-
 def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str,
               result: MasterResult, stiffness: dict[str, dict[str, float]]
               ) -> tuple[dict[str, Any], RunAnalysis | None]:
     """The run's ``summary.json`` (plain JSON values) and its analysis (None if no speed)."""
     sim = scenario.simulation
-    wi, wo = _speeds(scenario, model)
+    wi, ratio = start_speeds(scenario, model)
+    wo = ratio * wi
     pid = controller_parameters(model, scenario)
     summary: dict[str, Any] = {
         "scenario": scenario.info.name,

@@ -17,14 +17,14 @@ from typing import Any
 
 from fmus.amb_unit import AMBUnit, amb_parameter_values
 from fmus.controller_unit import ControllerUnit
-from fmus.dual_rotor_unit import DualRotorUnit
+from fmus.dual_rotor_unit import DualRotorUnit, rotor_unbalance
 from fmus.ports import CoSimUnit
 from scenarios.backends import FMUHandle, NativeHandle, UnitHandle
 from scenarios.model_file import ModelFileError, MSDSModel
 from scenarios.scenario_file import Scenario
 from scenarios.system_description import SystemDescription, UnitSpec
 
-__all__ = ["close_all", "open_units", "operation_signals", "role_parameters"]
+__all__ = ["close_all", "open_units", "operation_signals", "role_parameters", "start_speeds"]
 
 _NATIVE: dict[str, type[CoSimUnit]] = {
     "DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit,
@@ -46,11 +46,9 @@ def role_parameters(role: str, model: MSDSModel, scenario: Scenario,
             "substeps": sim.rotor_substeps,
         }
         for inner, prefix in ((True, "unbalance_inner"), (False, "unbalance_outer")):
-            nodes = rotor.inner_shaft.nodes if inner else rotor.outer_shaft.nodes
-            e, phase = next(((u.eccentricity_m, u.phase_rad) for u in rotor.unbalances
-                             if rotor.disk(u.disk).node in nodes), (0.0, 0.0))
-            values[f"{prefix}_eccentricity"] = e
-            values[f"{prefix}_phase"] = phase
+            u = rotor_unbalance(rotor, inner)
+            values[f"{prefix}_eccentricity"] = 0.0 if u is None else u.eccentricity_m
+            values[f"{prefix}_phase"] = 0.0 if u is None else u.phase_rad
         return values
     if role == "amb":
         values = amb_parameter_values(model.amb)
@@ -78,14 +76,21 @@ def controller_parameters(model: MSDSModel, scenario: Scenario) -> Any:
         raise ModelFileError(f"{Path(scenario.source).name}: controller: {exc}") from None
 
 
+def start_speeds(scenario: Scenario, model: MSDSModel) -> tuple[float, float]:
+    """(omega_inner, speed ratio) at t0: the scenario's, or the model's where not given."""
+    op = scenario.operation
+    wi = op.omega_inner_rad_s if op.omega_inner_rad_s is not None else \
+        model.operation.omega_inner_rad_s
+    ratio = op.speed_ratio if op.speed_ratio is not None else model.operation.speed_ratio
+    return wi, ratio
+
+
 def operation_signals(scenario: Scenario, model: MSDSModel):
     """The signal source: omega_inner(t), omega_outer(t) (rad/s), load_force(t) (N)."""
     from rotor_fe.loads import half_cosine_ramp
 
     op = scenario.operation
-    w0 = op.omega_inner_rad_s if op.omega_inner_rad_s is not None else \
-        model.operation.omega_inner_rad_s
-    ratio = op.speed_ratio if op.speed_ratio is not None else model.operation.speed_ratio
+    w0, ratio = start_speeds(scenario, model)
     w1, ta, tr = op.run_up_to_rad_s, op.run_up_start_s, op.run_up_time_s
     load = scenario.load
 
