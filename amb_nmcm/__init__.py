@@ -7,8 +7,8 @@ equivalent circuit with Roters-style flux-tube permeances.
 Typical use::
 
     from amb_nmcm import make_force_law, linearize
-    from scenarios.model_file import load_model
-    params = load_model().amb                # the [amb] table of the model file
+    from fmus.model_data.amb_section import load_amb
+    params = load_amb()                      # the [amb] table of the model file
     law = make_force_law(params)             # params.model: "nmcm" | "linear"
     fx, fy = law.forces(1e-5, 0.0, 0.5, 0.0)
     k_i, k_s = linearize(law)

@@ -4,8 +4,8 @@ Layout (paper §2.1): four pole pairs centred on +x, −x, +y, −y; the two pol
 a pair sit at ±α from the pair axis, their coils in series (differential drive:
 the +x pair carries :math:`I_b + i_x`, the −x pair :math:`I_b - i_x`, same for y).
 All values are SI; the unit is part of every field name. The values of the
-reference bearing live in ``scenarios/models/reference_msds.toml`` (table
-``[amb]``); :func:`scenarios.model_file.load_model` reads them.
+reference bearing live in ``fmus/model_data/reference_msds.toml`` (table
+``[amb]``); :func:`fmus.model_data.amb_section.load_amb` reads them.
 
 Every dataclass validates itself in ``__post_init__`` and raises
 :class:`~amb_nmcm.errors.ParameterError` (a ``ValueError``) naming the field and

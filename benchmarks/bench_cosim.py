@@ -23,8 +23,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from scenarios.run import prepare, run_model  # noqa: E402
-from scenarios.scenario_file import load_scenario  # noqa: E402
+from scenarios.runs.run import prepare, run_model  # noqa: E402
+from scenarios.runs.scenario_file import load_scenario  # noqa: E402
 
 
 def main(stop_time_s: float = 0.5, repeats: int = 3) -> None:

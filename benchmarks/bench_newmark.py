@@ -35,7 +35,7 @@ H = 1e-4
 
 
 def _reference_model() -> RotorModel:
-    from scenarios.model_file import load_model
+    from fmus.model_data.model import load_model
 
     return load_model().rotor
 

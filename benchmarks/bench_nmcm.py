@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from amb_nmcm import make_force_law
-from scenarios.model_file import load_model
+from fmus.model_data.model import load_model
 
-MODEL_FILE = Path(__file__).resolve().parents[1] / "scenarios" / "models" / "reference_msds.toml"
+MODEL_FILE = Path(__file__).resolve().parents[1] / "fmus" / "model_data" / "reference_msds.toml"
 BATCH = 10_000
 CALLS_PER_BLOCK = 2_000
 BLOCKS = 25

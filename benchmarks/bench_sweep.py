@@ -22,10 +22,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from scenarios.paper_tasks import paper_task  # noqa: E402
-from scenarios.scenario_file import DEFAULT_SCENARIO_FILE  # noqa: E402
-from scenarios.sweep_engine import PointSpec, run_points  # noqa: E402
-from scenarios.sweep_point import point_key, point_payload  # noqa: E402
+from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE  # noqa: E402
+from scenarios.studies.paper_tasks import paper_task  # noqa: E402
+from scenarios.sweeps.engine import PointSpec, run_points  # noqa: E402
+from scenarios.sweeps.point import point_key, point_payload  # noqa: E402
 
 
 def main(n_points: int = 8, stop_time_s: float = 1.0) -> None:

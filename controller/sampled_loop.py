@@ -14,7 +14,7 @@ Two couplings of the AMB displacement stiffness :math:`k_s`:
 
 ``"tight"``
     in the rotor stiffness (:math:`K - k_s B B^T`), acting at the end of the step
-    (the monolithic reference of :mod:`scenarios.monolithic`);
+    (the monolithic reference of :mod:`scenarios.studies.monolithic`);
 ``"explicit"``
     as a force :math:`k_s x_k` from the sampled displacement, held over the step, as
     in a co-simulation where the AMB unit sees the rotor output of the last step.

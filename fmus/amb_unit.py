@@ -21,6 +21,7 @@ from amb_nmcm.errors import ParameterError
 from amb_nmcm.force_interface import ForceLaw
 from amb_nmcm.force_law import linearize, make_force_law
 from amb_nmcm.parameters import AMBParameters, NMCMGeometry, SteelBHCurve
+from fmus.model_data.amb_section import load_amb
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
 
 __all__ = ["AMBUnit", "amb_parameter_values"]
@@ -67,12 +68,6 @@ def _record_ports(cls: type, default: object, prefix: str = "") -> list[Port]:
     return ports
 
 
-def _reference_amb() -> AMBParameters:
-    from scenarios.model_file import load_model
-
-    return load_model().amb
-
-
 def _ports() -> tuple[Port, ...]:
     ports = [
         input_("x", "m", "journal x displacement from the bearing centre"),
@@ -91,7 +86,7 @@ def _ports() -> tuple[Port, ...]:
         Port("k_s", "calculatedParameter", "N/m",
              "displacement stiffness at the centre (> 0: negative stiffness)", 0.0),
     ]
-    ports += _record_ports(AMBParameters, _reference_amb())
+    ports += _record_ports(AMBParameters, load_amb())
     return tuple(ports)
 
 

@@ -1,11 +1,13 @@
 """Build the three FMUs (DualRotor, AMB, Controller) with pythonfmu, only when needed.
 
-:func:`build_fmus` stages, in a temporary folder, exactly what the FMUs run: the
-packages ``rotor_fe``, ``amb_nmcm``, ``controller`` and ``fmus`` (without this module
-and the FMU scripts) and, from ``scenarios``, ``__init__.py``, ``model_file.py`` and
-``models/*.toml`` (the reference model ships in every FMU). A SHA-256 over the staged
-files (relative paths and contents), the FMU scripts, the pythonfmu version and the
-project version is kept in ``<dest>/manifest.json``; the FMUs are rebuilt when it
+:func:`build_fmus` stages, in a temporary folder, exactly what each FMU runs: the
+import closure of its FMU script over the project packages (found by parsing the
+imports, :func:`_runtime_files`) and the data files of the package folders it ships
+(the reference model, ``fmus/model_data/reference_msds.toml``, ships with its reader).
+So the DualRotor ships ``fmus`` and ``rotor_fe``, the AMB ``fmus`` and ``amb_nmcm``,
+the Controller ``fmus`` and ``controller``, each only the modules it imports. A SHA-256
+over the staged files (relative paths and contents), the FMU scripts, the pythonfmu
+version and the project version is kept in ``<dest>/manifest.json``; the FMUs are rebuilt when it
 changes, when one is missing, or on ``force``. The FMUs are written next to each
 other and replaced atomically, the manifest last.
 
@@ -15,6 +17,7 @@ The model description is generated in this process from the imported unit classe
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import importlib
 import json
@@ -40,13 +43,11 @@ FMU_SCRIPTS: dict[str, str] = {
     "AMB": "fmu_amb.py",
     "Controller": "fmu_controller.py",
 }
+#: Project packages an FMU may ship (each FMU ships the import closure of its script).
 _PACKAGES = ("rotor_fe", "amb_nmcm", "controller", "fmus")
-_SCENARIO_FILES = ("__init__.py", "model_file.py")
 _MANIFEST = "manifest.json"
 #: Run before the shipped packages by every FMU script, as top-level ``msds_fmu_bootstrap``.
 _BOOTSTRAP, _BOOTSTRAP_MODULE = "fmu_bootstrap.py", "msds_fmu_bootstrap"
-#: Files of ``fmus/`` that are build tools, not run-time code.
-_BUILD_ONLY = frozenset({"build.py", *FMU_SCRIPTS.values()})
 #: Unit modules imported before building (see :func:`_import_units`).
 _UNIT_MODULES = ("fmus.slave", "fmus.dual_rotor_unit", "fmus.amb_unit", "fmus.controller_unit")
 
@@ -72,32 +73,79 @@ def fmu_paths(dest: Path | None = None) -> dict[str, Path]:
     return {name: folder / f"{name}.fmu" for name in FMU_SCRIPTS}
 
 
-def _runtime_files(root: Path) -> list[Path]:
-    """Files the FMUs need, relative to ``root`` (the repository), sorted."""
-    files: list[Path] = []
+def _module_file(root: Path, module: str) -> Path | None:
+    """The file of a project module (``pkg/mod.py`` or ``pkg/__init__.py``), if any."""
+    if module.split(".")[0] not in _PACKAGES:
+        return None
+    base = root.joinpath(*module.split("."))
+    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def _imported_modules(path: Path, module: str) -> set[str]:
+    """Every module name an ``import`` in ``path`` may load (function-level ones too).
+
+    ``from a.b import c`` yields ``a``, ``a.b`` and ``a.b.c`` (``c`` may be a
+    submodule); relative imports are resolved against ``module``.
+    """
+    tree = ast.parse(path.read_bytes(), filename=str(path))
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            targets = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*parts, base] if base else parts)
+            targets = [base] + [f"{base}.{alias.name}" for alias in node.names]
+        else:
+            continue
+        for target in targets:
+            parts = target.split(".")
+            names.update(".".join(parts[: k + 1]) for k in range(len(parts)))
+    return names
+
+
+def _runtime_files(root: Path, script: str) -> list[Path]:
+    """The files one FMU needs, relative to ``root`` (the repository), sorted.
+
+    The import closure of the FMU script over the project packages (every module an
+    import in a shipped module may load, parent packages included), plus the data
+    files (non-Python) of every shipped package folder, e.g. the reference model.
+    """
     for package in _PACKAGES:
-        folder = root / package
-        if not (folder / "__init__.py").is_file():
+        if not (root / package / "__init__.py").is_file():
             raise FMUBuildError(f"package {package}/ not found under {root}")
-        for path in folder.rglob("*"):
-            rel = path.relative_to(root)
-            if (path.is_file() and "__pycache__" not in rel.parts and path.suffix != ".pyc"
-                    and not (package == "fmus" and rel.name in _BUILD_ONLY
-                             and len(rel.parts) == 2)):
-                files.append(rel)
-    scenarios = root / "scenarios"
-    files += [Path("scenarios", name) for name in _SCENARIO_FILES
-              if (scenarios / name).is_file()]
-    models = sorted(p.relative_to(root) for p in (scenarios / "models").glob("*.toml"))
-    if not models:
-        raise FMUBuildError(f"no model data file in {scenarios / 'models'}")
-    return sorted(files + models)
+    pending = sorted(_imported_modules(root / "fmus" / script, Path(script).stem))
+    seen: set[str] = set()
+    files: set[Path] = set()
+    while pending:
+        module = pending.pop()
+        if module in seen:
+            continue
+        seen.add(module)
+        path = _module_file(root, module)
+        if path is None:
+            continue
+        files.add(path.relative_to(root))
+        pending += sorted(_imported_modules(path, module) - seen)
+    for folder in {f.parent for f in files}:
+        files.update(p.relative_to(root) for p in (root / folder).iterdir()
+                     if p.is_file() and p.suffix not in (".py", ".pyc"))
+    return sorted(files)
 
 
 def _sources(root: Path) -> list[tuple[str, Path]]:
     """(relative path, file) of everything the FMUs are built from, under ``root``."""
-    files = [(rel.as_posix(), root / rel) for rel in _runtime_files(root)]
-    return files + [(f"fmus/{s}", root / "fmus" / s) for s in FMU_SCRIPTS.values()]
+    shipped = sorted({rel for script in FMU_SCRIPTS.values()
+                      for rel in _runtime_files(root, script)})
+    files = [(rel.as_posix(), root / rel) for rel in shipped]
+    scripts = [*FMU_SCRIPTS.values(), _BOOTSTRAP]
+    return sorted(files + [(f"fmus/{s}", root / "fmus" / s) for s in scripts])
 
 
 def _digest(sources: list[tuple[str, Path]]) -> str:
@@ -134,27 +182,30 @@ def _read_manifest(dest: Path) -> dict[str, object]:
     return manifest if isinstance(manifest, dict) else {}
 
 
-def _stage(root: Path, stage: Path) -> tuple[list[Path], dict[str, Path], str]:
-    """Copy the run-time files to ``stage/project``, the scripts to ``stage/scripts``.
+def _stage(root: Path, stage: Path) -> tuple[dict[str, list[Path]], dict[str, Path], str]:
+    """Stage each FMU's run-time files into ``stage/<model>/project``, its script beside.
 
-    Returns the project folders (pythonfmu's project files), the staged script by
-    model identifier and the digest of the staged copy (what the FMUs will hold).
+    Returns, by model identifier, the project folders (pythonfmu's project files) and
+    the staged script, and the digest of the staged copies (what the FMUs will hold).
     """
-    project, scripts = stage / "project", stage / "scripts"
-    staged: list[tuple[str, Path]] = []  # in the order of _sources
-    for rel in _runtime_files(root):
-        (project / rel).parent.mkdir(parents=True, exist_ok=True)
-        staged.append((rel.as_posix(), Path(shutil.copy2(root / rel, project / rel))))
-    scripts.mkdir(parents=True)
-    # the bootstrap module goes to the resources root (and next to the scripts, where
-    # pythonfmu's builder imports them first), as a top-level module
-    for folder in (project, scripts):
-        shutil.copy2(root / "fmus" / _BOOTSTRAP, folder / f"{_BOOTSTRAP_MODULE}.py")
-    script_paths = {}
+    staged: dict[str, Path] = {}
+    projects: dict[str, list[Path]] = {}
+    script_paths: dict[str, Path] = {}
     for name, script in FMU_SCRIPTS.items():
+        project, scripts = stage / name / "project", stage / name / "scripts"
+        for rel in _runtime_files(root, script):
+            (project / rel).parent.mkdir(parents=True, exist_ok=True)
+            staged[rel.as_posix()] = Path(shutil.copy2(root / rel, project / rel))
+        scripts.mkdir(parents=True)
+        # the bootstrap module goes to the resources root (and next to the script, where
+        # pythonfmu's builder imports it first), as a top-level module
+        for folder in (project, scripts):
+            shutil.copy2(root / "fmus" / _BOOTSTRAP, folder / f"{_BOOTSTRAP_MODULE}.py")
         script_paths[name] = Path(shutil.copy2(root / "fmus" / script, scripts / script))
-        staged.append((f"fmus/{script}", script_paths[name]))
-    return sorted(project.iterdir()), script_paths, _digest(staged)
+        staged[f"fmus/{script}"] = script_paths[name]
+        projects[name] = sorted(project.iterdir())
+    staged[f"fmus/{_BOOTSTRAP}"] = root / "fmus" / _BOOTSTRAP
+    return projects, script_paths, _digest(sorted(staged.items()))
 
 
 def _import_units() -> None:
@@ -194,12 +245,12 @@ def _build_all(root: Path, dest: Path) -> tuple[dict[str, Path], str]:
     script_modules = [Path(s).stem for s in FMU_SCRIPTS.values()] + [_BOOTSTRAP_MODULE]
     with tempfile.TemporaryDirectory(prefix="msds_fmus_") as tmp, \
             _restored_import_state(script_modules):
-        project_files, scripts, digest = _stage(root, Path(tmp) / "stage")
+        projects, scripts, digest = _stage(root, Path(tmp) / "stage")
         out = Path(tmp) / "out"
         out.mkdir()
         built = {}
         for name, script in scripts.items():
-            fmu = Path(FmuBuilder.build_FMU(script, dest=out, project_files=project_files))
+            fmu = Path(FmuBuilder.build_FMU(script, dest=out, project_files=projects[name]))
             if fmu.name != f"{name}.fmu":
                 raise FMUBuildError(f"{script.name} built {fmu.name}, expected {name}.fmu")
             built[name] = fmu

@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from fmus.model_data.rotor_section import load_rotor
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
 from rotor_fe.assembly import RotorSystem, assemble
 from rotor_fe.newmark import DEFAULT_BETA, DEFAULT_GAMMA
@@ -49,9 +50,7 @@ def rotor_unbalance(rotor: RotorModel, inner: bool) -> Unbalance | None:
 
 def _reference_unbalance(inner: bool) -> tuple[float, float]:
     """(eccentricity_m, phase_rad) of the reference model's unbalance on one rotor."""
-    from scenarios.model_file import load_model
-
-    u = rotor_unbalance(load_model().rotor, inner)
+    u = rotor_unbalance(load_rotor(), inner)
     return (0.0, 0.0) if u is None else (u.eccentricity_m, u.phase_rad)
 
 
@@ -125,10 +124,8 @@ class DualRotorUnit(CoSimUnit):
         self._step_s = math.nan
 
     def _model(self) -> RotorModel:
-        from scenarios.model_file import load_model
-
         path = str(self.get("model_file")) or None
-        rotor = load_model(path).rotor
+        rotor = load_rotor(path)
         unbalances = []
         for inner in (True, False):
             prefix = "unbalance_inner" if inner else "unbalance_outer"

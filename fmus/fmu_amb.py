@@ -8,12 +8,13 @@ The two pythonfmu work-arounds of :mod:`fmus.fmu_bootstrap` come first.
 from __future__ import annotations
 
 import ctypes
+import os
 
 ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))  # see fmus/fmu_bootstrap.py
 
 import msds_fmu_bootstrap  # noqa: E402  (fmus/fmu_bootstrap.py, at the resources root)
 
-msds_fmu_bootstrap.forget_deleted_packages()
+msds_fmu_bootstrap.prepare_packages(os.path.dirname(os.path.abspath(__file__)))
 
 from fmus import slave  # noqa: E402
 from fmus.amb_unit import AMBUnit  # noqa: E402

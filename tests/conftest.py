@@ -2,8 +2,8 @@
 
 import pytest
 
+from fmus.model_data.model import load_model
 from rotor_fe.assembly import assemble
-from scenarios.model_file import load_model
 
 
 @pytest.fixture(scope="session")

@@ -7,9 +7,9 @@ from functools import cache
 from pathlib import Path
 
 from amb_nmcm import AMBParameters
-from scenarios.model_file import load_model
+from fmus.model_data.model import load_model
 
-REFERENCE_TOML = Path(__file__).parents[2] / "scenarios" / "models" / "reference_msds.toml"
+REFERENCE_TOML = Path(__file__).parents[2] / "fmus" / "model_data" / "reference_msds.toml"
 
 
 @cache

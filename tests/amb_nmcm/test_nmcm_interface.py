@@ -20,7 +20,7 @@ from amb_nmcm import (
     ParameterError,
     make_force_law,
 )
-from scenarios.model_file import ModelFileError, build_record
+from fmus.model_data.records import ModelFileError, build_record
 
 
 @pytest.fixture(scope="module", params=["nmcm", "linear"])

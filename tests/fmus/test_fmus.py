@@ -3,8 +3,8 @@
 Each FMU runs alone under fmpy and must reproduce its unit class (or the physics
 function the unit wraps) to 1e-12: the FMU executes the same code on the same values.
 The error path (a unit exception -> fmi2Fatal with the message logged), several
-instances in one process, the FMU's own copy of the packages, and the build's
-rebuild-when-changed logic are tested too.
+instances in one process and the FMU's own copy of the packages are tested too; the
+build is tested in ``test_build.py``.
 """
 
 from __future__ import annotations
@@ -24,17 +24,15 @@ from fmpy.simulation import instantiate_fmu
 from fmpy.validation import validate_fmu
 from numpy.testing import assert_allclose
 
-import fmus.build
 from amb_nmcm.force_law import linearize, make_force_law
 from controller.parameters import PIDParameters
 from controller.pid import DiscretePID
 from fmus.amb_unit import AMBUnit
-from fmus.build import FMUBuildError, build_fmus, fmu_paths
 from fmus.controller_unit import AXES, ControllerUnit
 from fmus.dual_rotor_unit import DualRotorUnit
+from fmus.model_data.model import load_model
 from fmus.model_description import package_version
 from fmus.ports import SI_UNITS
-from scenarios.model_file import load_model
 
 UNITS = {"DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit}
 H = 1.0e-4
@@ -214,7 +212,8 @@ _SELF_CONTAINED = textwrap.dedent("""
     fmu.exitInitializationMode()
     fmu.doStep(0.0, 1e-4)
     fx = fmu.getReal([vr["fx"]])[0]
-    names = ("pythonfmu", "fmus.slave", "amb_nmcm", "rotor_fe", "scenarios.model_file")
+    names = ("pythonfmu", "fmus.slave", "amb_nmcm", "fmus.model_data.amb_section",
+             "fmus.model_data.records")
     files = {n: sys.modules[n].__file__ for n in names}
     fmu.terminate()
     fmu.freeInstance()
@@ -237,63 +236,3 @@ def test_fmu_runs_its_own_copy_of_the_packages(built_fmus, tmp_path):
         assert os.path.realpath(path).startswith(resources + os.sep), (name, path)
     fx = make_force_law(load_model().amb).forces(2e-4, 0.0, 0.0, 0.0)[0]
     assert report["fx"] == pytest.approx(fx, rel=1e-12)
-
-
-# -- build ------------------------------------------------------------------------------
-
-def _copy_sources(root):
-    for package in ("rotor_fe", "amb_nmcm", "controller", "fmus", "scenarios"):
-        shutil.copytree(fmus.build.REPO_ROOT / package, root / package,
-                        ignore=shutil.ignore_patterns("__pycache__"))
-
-
-def _guid(path):
-    return read_model_description(str(path)).guid  # a new GUID at every build
-
-
-def test_build_rebuilds_only_when_the_sources_change(tmp_path, monkeypatch):
-    root, dest = tmp_path / "repo", tmp_path / "out"
-    _copy_sources(root)
-    monkeypatch.setattr(fmus.build, "REPO_ROOT", root)
-    path_before = list(sys.path)
-    paths = build_fmus(dest)
-    assert sys.path == path_before and "fmu_amb" not in sys.modules
-    assert paths == fmu_paths(dest) and all(p.is_file() for p in paths.values())
-    manifest = json.loads((dest / "manifest.json").read_text())
-    assert manifest["sha256"] == fmus.build.source_digest(root)
-    guids = {n: _guid(p) for n, p in paths.items()}
-
-    # unchanged content (touched, files not shipped, caches): nothing rebuilt
-    os.utime(root / "rotor_fe" / "newmark.py")
-    (root / "scenarios" / "cli.py").write_text("# not shipped\n")
-    (root / "fmus" / "__pycache__").mkdir(exist_ok=True)
-    (root / "fmus" / "__pycache__" / "junk.pyc").write_bytes(b"\0")
-    build_fmus(dest)
-    assert {n: _guid(p) for n, p in paths.items()} == guids
-    assert json.loads((dest / "manifest.json").read_text()) == manifest
-
-    # a changed source, model file or a missing FMU: all rebuilt
-    for change in (lambda: _append(root / "rotor_fe" / "newmark.py"),
-                   lambda: _append(root / "scenarios" / "models" / "reference_msds.toml"),
-                   lambda: paths["AMB"].unlink()):
-        change()
-        build_fmus(dest)
-        new = {n: _guid(p) for n, p in paths.items()}
-        assert all(new[n] != guids[n] for n in paths)
-        guids = new
-    build_fmus(dest, force=True)
-    assert all(_guid(p) != guids[n] for n, p in paths.items())
-
-
-def _append(path):
-    with path.open("a") as f:
-        f.write("\n# changed\n")
-
-
-def test_build_without_platform_binary_fails_clearly(tmp_path, monkeypatch):
-    from pythonfmu.builder import FmuBuilder
-
-    monkeypatch.setattr(FmuBuilder, "has_binary", staticmethod(lambda: False))
-    with pytest.raises(FMUBuildError, match="no FMU binary for platform"):
-        build_fmus(tmp_path, force=True)
-    assert issubclass(FMUBuildError, RuntimeError)

@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from scenarios.scenario_file import parse_scenario
+from scenarios.runs.scenario_file import parse_scenario
 
 
 def scenario_from(amb_models=("linear",), step_s=1e-4, stop_time_s=0.05, coupling="gauss-seidel",

@@ -1,0 +1,179 @@
+"""TOML tables -> frozen parameter records, every problem one line naming file and field.
+
+The generic reader behind the model data files (and the scenario and system files
+of :mod:`scenarios`): each TOML table maps key by key onto the fields of one frozen
+dataclass (nested tables onto nested dataclass fields, arrays of tables onto tuples
+of dataclasses, arrays onto tuples). No physics is imported here, so every unit can
+use it. A problem is reported as one :class:`ModelFileError` line, e.g.::
+
+    reference_msds.toml: rotor.inner_shaft.inner_radius_m: ... must be < outer_radius_m ...
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+import types
+import typing
+from pathlib import Path
+from typing import Any
+
+__all__ = ["DEFAULT_MODEL_FILE", "MODEL_SECTIONS", "ModelFileError", "build_record",
+           "model_tables", "read_toml"]
+
+#: The reference model data file, shipped inside every FMU that reads model data.
+DEFAULT_MODEL_FILE = Path(__file__).with_name("reference_msds.toml")
+#: Sections of a model data file.
+MODEL_SECTIONS = ("operation", "rotor", "amb", "controller")
+
+
+class ModelFileError(ValueError):
+    """A model or scenario file that cannot be read: names the file and the field."""
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(value: Any, tp: Any, where: str) -> Any:
+    """Convert one TOML value to the annotated type ``tp`` or raise with ``where``."""
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        errors = []
+        for arg in typing.get_args(tp):
+            if arg is type(None):
+                if value is None:
+                    return None
+                continue
+            try:
+                return _convert(value, arg, where)
+            except ModelFileError as exc:
+                errors.append(str(exc))
+        raise ModelFileError(errors[0] if errors else f"{where}: unexpected value {value!r}")
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ModelFileError(f"{where}: expected a table for {_type_name(tp)}, got {value!r}")
+        return build_record(tp, value, where)
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ModelFileError(f"{where}: expected an array, got {value!r}")
+        args = typing.get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(v, args[0], f"{where}[{k}]") for k, v in enumerate(value))
+        if len(args) != len(value):
+            raise ModelFileError(f"{where}: expected {len(args)} values, got {len(value)}")
+        pairs = enumerate(zip(value, args, strict=True))
+        return tuple(_convert(v, a, f"{where}[{k}]") for k, (v, a) in pairs)
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ModelFileError(f"{where}: expected a number, got {value!r}")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ModelFileError(f"{where}: expected an integer, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ModelFileError(f"{where}: expected true or false, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ModelFileError(f"{where}: expected a string, got {value!r}")
+        return value
+    if origin is typing.Literal:
+        allowed = typing.get_args(tp)
+        if value not in allowed:
+            raise ModelFileError(f"{where}: expected one of {list(allowed)}, got {value!r}")
+        return value
+    return value
+
+
+def build_record(cls: type, table: dict[str, Any], where: str, **fixed: Any) -> Any:
+    """Build the frozen dataclass ``cls`` from a TOML table, checking every key.
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass type.
+    table : dict
+        The TOML table.
+    where : str
+        Dotted location for error messages, e.g. ``"file.toml: rotor.material"``.
+    **fixed
+        Field values that do not come from the table (e.g. a shaft's name).
+
+    Raises
+    ------
+    ModelFileError
+        Unknown or missing key, wrong type, or a value the record rejects.
+    """
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    settable = [n for n in fields if n not in fixed]
+    for key in table:
+        if key not in settable:
+            raise ModelFileError(
+                f"{where}.{key}: unknown key; expected one of {', '.join(settable)}"
+            )
+    kwargs = dict(fixed)
+    for name in settable:
+        f = fields[name]
+        if name not in table:
+            no_default = f.default is dataclasses.MISSING
+            if no_default and f.default_factory is dataclasses.MISSING:
+                raise ModelFileError(f"{where}.{name}: missing key ({_type_name(hints[name])})")
+            continue
+        kwargs[name] = _convert(table[name], hints[name], f"{where}.{name}")
+    try:
+        return cls(**kwargs)
+    except ModelFileError:
+        raise
+    except (ValueError, TypeError) as exc:
+        raise ModelFileError(f"{where}: {exc}") from None
+
+
+def read_toml(path: Path, what: str) -> dict[str, Any]:
+    """Parse a TOML file; a missing or malformed file is one :class:`ModelFileError` line.
+
+    ``what`` names the kind of file in the message, e.g. ``"model file"``.
+    """
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ModelFileError(f"{path}: {what} not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelFileError(f"{path}: not valid TOML: {exc}") from None
+
+
+def model_tables(path: str | Path | None = None) -> tuple[dict[str, Any], str]:
+    """The sections of a model data file, checked for unknown and missing ones.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        TOML model file; ``None`` = :data:`DEFAULT_MODEL_FILE`.
+
+    Returns
+    -------
+    tables : dict
+        Section name -> TOML table.
+    name : str
+        The file's name, for messages.
+
+    Raises
+    ------
+    ModelFileError
+        Unreadable file, unknown or missing section.
+    """
+    path = Path(path) if path is not None else DEFAULT_MODEL_FILE
+    data = read_toml(path, "model file")
+    name = path.name
+    for key in data:
+        if key not in MODEL_SECTIONS:
+            raise ModelFileError(
+                f"{name}: {key}: unknown section; expected {', '.join(MODEL_SECTIONS)}")
+    for key in MODEL_SECTIONS:
+        if key not in data:
+            raise ModelFileError(f"{name}: {key}: missing section")
+    return data, name

@@ -1,0 +1,184 @@
+"""The ``msds`` command.
+
+``msds run [SCENARIO] [--backend fmu|native] [--out DIR]``
+    Co-simulate a scenario (default: paper Fig. 10, both AMB models) and write the
+    time series, ``summary.json`` and figures to DIR (default ``out/<scenario>``).
+``msds sweep SCENARIO --param NAME --values ...`` and ``msds paper [FIG ...]``
+    Parameter sweeps and the paper's studies (see :mod:`scenarios.cli.sweep_commands`).
+``msds build [--force]``
+    Build the DualRotor, AMB and Controller FMUs into ``build/fmus`` (``msds run``
+    does this itself when a source or the model data changed).
+``msds physics [MODEL] [--out DIR]``
+    The physics-core report of a model file (default: the reference MSDS): modes,
+    closed-loop stability, AMB force laws, a monolithic linear run against the
+    frequency-domain steady state. Files go to DIR (default ``out/physics``).
+``msds modes [MODEL] [--json]``
+    Damped natural frequencies at standstill with linear supports at the AMB nodes.
+
+Bad input (a model file with an unknown key, a wrong type, a value out of range)
+ends with one line naming the file and the field, and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from fmus.model_data.model import load_model
+from fmus.model_data.records import ModelFileError
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="msds", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="co-simulate a scenario")
+    run.add_argument("scenario", nargs="?", type=Path,
+                     help="scenario TOML (default: scenarios/fig10_loaded.toml)")
+    run.add_argument("--backend", choices=("fmu", "native"),
+                     help="FMUs through fmpy (default) or the same units in process")
+    run.add_argument("--out", type=Path, help="output folder (default out/<scenario name>)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    from scenarios.cli.sweep_commands import add_parsers
+
+    add_parsers(sub)
+    build = sub.add_parser("build", help="build the FMUs into build/fmus")
+    build.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    build.add_argument("--dest", type=Path, help="folder (default build/fmus)")
+    phys = sub.add_parser("physics", help="physics-core report of a model")
+    phys.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
+    phys.add_argument("--out", type=Path, default=Path("out/physics"), help="output folder")
+    modes = sub.add_parser("modes", help="natural frequencies at standstill")
+    modes.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
+    modes.add_argument("--json", action="store_true", help="print JSON")
+    modes.add_argument("--support-stiffness", type=float, default=2.0e5,
+                       help="stiffness at each AMB node (N/m), default 2e5")
+    modes.add_argument("--support-damping", type=float, default=300.0,
+                       help="damping at each AMB node (N s/m), default 300")
+    modes.add_argument("--count", type=int, default=8, help="modes to list, default 8")
+    return parser
+
+
+def _modes(args: argparse.Namespace) -> int:
+    from rotor_fe.assembly import assemble
+    from rotor_fe.modal import modal_analysis
+
+    model = load_model(args.model)
+    result = modal_analysis(assemble(model.rotor), 0.0, model.operation.speed_ratio,
+                            args.support_stiffness, args.support_damping)
+    rows = list(zip(result.frequencies_hz, result.damping_ratios, result.whirl, strict=True))
+    rows = rows[: args.count]
+    if args.json:
+        print(json.dumps([{"frequency_hz": float(f), "damping_ratio": float(z), "whirl": w}
+                          for f, z, w in rows], indent=2))
+        return 0
+    print(f"standstill, {args.support_stiffness:g} N/m and {args.support_damping:g} N s/m "
+          "at the AMB nodes")
+    print(f"{'mode':>4} {'f_d (Hz)':>10} {'zeta':>8}  whirl")
+    for k, (f, z, w) in enumerate(rows, 1):
+        print(f"{k:>4} {f:>10.3f} {z:>8.4f}  {w}")
+    return 0
+
+
+def _physics(args: argparse.Namespace) -> int:
+    from scenarios.studies.physics_report import write_physics_report
+
+    model = load_model(args.model)
+    t0 = time.perf_counter()
+    summary = write_physics_report(model, args.out)
+    u = summary["unbalance"]
+    disk1 = str(model.rotor.disk("disk1").node)
+    p = u["probes"][disk1]
+    st = summary["stability"]
+    amb = summary["amb"]
+    print(f"model: {model.source}")
+    print("modes at standstill (Hz): "
+          + ", ".join(f"{m['frequency_hz']:.2f}" for m in summary["modes"]["modes"]))
+    print(f"closed loop 100-400 rad/s: continuous stable={st['continuous']['stable']}, "
+          f"sampled (h={st['sampled']['step_s']:g} s) stable={st['sampled']['explicit']['stable']}")
+    eq4, nmcm = amb["eq4"], amb["nmcm"]
+    print(f"AMB at centre: Eq.4 k_i={eq4['k_i_n_a']:.2f} N/A k_s={eq4['k_s_n_m']:.4g} N/m; "
+          f"NMCM k_i={nmcm['k_i_n_a']:.2f} N/A k_s={nmcm['k_s_n_m']:.4g} N/m")
+    td, fd = p["time_domain_m"], p["sampled_pid"]
+    print(f"disk 1 at {u['omega_inner_rad_s']:g} rad/s: time domain x_fi={td['x_fi']:.4g} m, "
+          f"x_fo={td['x_fo']:.4g} m; frequency domain (sampled PID) "
+          f"x_fi={fd['x_fi']:.4g} m, x_fo={fd['x_fo']:.4g} m")
+    print(f"wrote {args.out}/: modes.json stability.json amb.json unbalance.json "
+          "capacity_curves.csv capacity_curves.png campbell.png disk1_time_history.png "
+          f"({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from scenarios.runs.run import run_scenario
+    from scenarios.runs.scenario_file import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    out = args.out or Path("out") / scenario.info.name
+    runs = run_scenario(scenario, out, args.backend, show_progress=not args.no_progress)
+    status = 0
+    for run in runs:
+        s = run.summary
+        verdict = s["verdict"]
+        line = (f"{run.amb_model:>6} [{run.backend}]: {verdict['status']}"
+                f"{' - ' + verdict['message'] if verdict['status'] != 'stable' else ''}; "
+                f"{s['wall_time_s']:.1f} s wall, {s['macro_step_us']:.0f} us per step")
+        print(line)
+        a = s.get("analysis")
+        if a:
+            disk1 = a["probes"].get("disk1", {})
+            steady = a["steady_state"]
+            settled = (f"settled at {steady['settle_time_s']:.2f} s" if steady["settled"]
+                       else f"NOT settled ({steady['reason']})")
+            print(f"        disk 1: x f_i {disk1.get('x_fi_m', float('nan')):.3e} m, "
+                  f"f_o {disk1.get('x_fo_m', float('nan')):.3e} m; "
+                  f"y f_i {disk1.get('y_fi_m', float('nan')):.3e} m, "
+                  f"f_o {disk1.get('y_fo_m', float('nan')):.3e} m ({settled})")
+        if verdict["status"] == "failed":
+            status = 1
+    print(f"wrote {out}/summary.json and, per AMB model, {out}/<model>/: timeseries.csv, "
+          "summary.json, disk1_time_history.png, orbits.png, disk1_spectrum.png, "
+          "amb1_vertical_current.png, force_current.png")
+    return status
+
+
+def _build(args: argparse.Namespace) -> int:
+    from fmus.build import build_fmus
+
+    t0 = time.perf_counter()
+    paths = build_fmus(args.dest, force=args.force)
+    for name, path in paths.items():
+        print(f"{name}: {path}")
+    print(f"({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``msds`` console command."""
+    from scenarios.cosim.unit_handles import UnitCallError
+
+    args = _parser().parse_args(argv)
+    from scenarios.cli.sweep_commands import paper_command, sweep_command
+
+    commands = {"run": _run, "build": _build, "physics": _physics, "modes": _modes,
+                "sweep": sweep_command, "paper": paper_command}
+    try:
+        return commands[args.command](args)
+    except (ModelFileError, ValueError) as exc:
+        print(f"msds: error: {exc}", file=sys.stderr)
+        return 2
+    except UnitCallError as exc:
+        print(f"msds: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("msds: interrupted; every finished point is kept in the output's points/ "
+              "folder, run the same command again to resume", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

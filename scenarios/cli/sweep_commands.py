@@ -1,0 +1,140 @@
+"""``msds sweep`` and ``msds paper``: argument parsing and what they print.
+
+``msds sweep SCENARIO --param NAME --values V ... [--models M ...] [--workers N |
+--scheduler ADDRESS] [--backend native|fmu] [--out DIR]``
+    One scenario field swept over values (``a:b:n`` = n values from a to b), every AMB
+    model of the scenario (or ``--models``); each point a file in ``DIR/points/``
+    (resume by running again), then ``results.csv``, ``results.json`` and the waterfall
+    and component figures in DIR (default ``out/sweep_<scenario>_<param>``).
+``msds paper [FIG ...] [--quick] [--workers N | --scheduler ADDRESS] [--out DIR]``
+    The paper's studies (all figures by default), their figures, ``paper_results.json``
+    and ``report.md`` in DIR (default ``out/paper`` or ``out/paper_quick``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["add_parsers", "paper_command", "parse_values", "sweep_command"]
+
+
+def parse_values(tokens: list[str]) -> list[Any]:
+    """Numbers, ``a:b:n`` ranges (n values from a to b) or words, in order."""
+    values: list[Any] = []
+    for token in tokens:
+        parts = token.split(":")
+        if len(parts) == 3:
+            try:
+                a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+            except ValueError:
+                raise ValueError(f"--values: {token!r} is not a range a:b:n") from None
+            if n < 1:
+                raise ValueError(f"--values: {token!r}: n must be >= 1")
+            values += [float(v) for v in np.linspace(a, b, n)]
+            continue
+        try:
+            values.append(int(token) if token.lstrip("-").isdigit() else float(token))
+        except ValueError:
+            values.append(token)
+    if not values:
+        raise ValueError("--values: give at least one value")
+    return values
+
+
+def _parallel(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    group.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
+    parser.add_argument("--backend", choices=("native", "fmu"), default="native",
+                        help="run the units natively (default) or as FMUs")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def add_parsers(sub: Any) -> None:
+    """The ``sweep`` and ``paper`` sub-commands."""
+    from scenarios.studies.paper import FIGURES
+
+    sweep = sub.add_parser("sweep", help="sweep one scenario parameter over values")
+    sweep.add_argument("scenario", type=Path, help="scenario TOML")
+    sweep.add_argument("--param", required=True,
+                       help="dotted scenario field, e.g. load.force_n, controller.kp")
+    sweep.add_argument("--values", required=True, nargs="+", help="values, or a:b:n ranges")
+    sweep.add_argument("--models", nargs="+", choices=("nmcm", "linear"),
+                       help="AMB models (default: the scenario's)")
+    sweep.add_argument("--out", type=Path, help="output folder")
+    _parallel(sweep)
+    paper = sub.add_parser("paper", help="the paper's studies, figures and report")
+    paper.add_argument("figures", nargs="*", metavar="FIG",
+                       help=f"some of {', '.join(FIGURES)} (default all)")
+    paper.add_argument("--quick", action="store_true", help="coarse grids, short runs")
+    paper.add_argument("--out", type=Path, help="output folder")
+    _parallel(paper)
+
+
+def sweep_command(args: argparse.Namespace) -> int:
+    """``msds sweep``."""
+    from scenarios.runs.scenario_file import load_scenario
+    from scenarios.studies.paper_results import sweep_figures, sweep_table_columns
+    from scenarios.studies.paper_tasks import paper_task
+    from scenarios.sweeps.engine import (
+        PointSpec,
+        run_points,
+        write_results_json,
+        write_results_table,
+    )
+    from scenarios.sweeps.point import point_key, point_payload, scenario_with
+
+    scenario = load_scenario(args.scenario)
+    values = parse_values(args.values)
+    for v in values:  # refuse a bad name or value before anything runs
+        scenario_with(scenario, {args.param: v})
+    models = tuple(args.models or scenario.info.amb_models)
+    points = []
+    for m in models:
+        for v in values:
+            payload = point_payload(args.scenario, {args.param: v}, m, args.backend)
+            payload["kind"] = "point"
+            points.append(PointSpec(point_key({args.param: v}, m), payload))
+    out = args.out or Path("out") / f"sweep_{scenario.info.name}_{args.param}"
+    t0 = time.perf_counter()
+    outcome = run_points(points, paper_task, out, workers=args.workers,
+                         scheduler=args.scheduler, progress=not args.no_progress,
+                         label=f"sweep {args.param}")
+    records = {p.key: outcome.records[p.key] for p in points}
+    write_results_table(records, out / "results.csv", sweep_table_columns)
+    write_results_json(records, out / "results.json")
+    figures = sweep_figures(list(records.values()), args.param, models, out)
+    print(f"{len(points)} points: {outcome.ran} run, {outcome.skipped} found on disk, "
+          f"{len(outcome.failed)} failed ({time.perf_counter() - t0:.1f} s)")
+    for key in outcome.failed:
+        print(f"  failed: {key}: {records[key]['error']}")
+    print(f"wrote {out}/: results.csv, results.json, points/*.json, "
+          + ", ".join(p.name for p in figures))
+    return 0
+
+
+def paper_command(args: argparse.Namespace) -> int:
+    """``msds paper``."""
+    from scenarios.studies.paper import FIGURES, PaperSettings, run_paper
+    from scenarios.studies.paper_report import evaluate_claims
+
+    settings = PaperSettings.quick(args.backend) if args.quick else \
+        PaperSettings(backend=args.backend)
+    figures = tuple(args.figures) or FIGURES
+    out = args.out or Path("out") / ("paper_quick" if args.quick else "paper")
+    t0 = time.perf_counter()
+    found = run_paper(figures, out, settings, workers=args.workers, scheduler=args.scheduler,
+                      progress=not args.no_progress)
+    for row in evaluate_claims(found):
+        if row["status"] != "not computed":
+            print(f"{row['id']:>24}: {row['status']}")
+    if found.get("failed_points"):
+        print(f"failed points: {len(found['failed_points'])} (see report.md)")
+    print(f"wrote {out}/report.md, paper_results.json and the figures "
+          f"({time.perf_counter() - t0:.0f} s)")
+    return 0

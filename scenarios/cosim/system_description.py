@@ -1,0 +1,200 @@
+"""The system description: units, their connections and what the master supervises.
+
+A TOML file (the shipped one is ``scenarios/systems/conventional_msds.toml``)::
+
+    [units.<name>]       fmu = "DualRotor" | "AMB" | "Controller" | "<path>.fmu"
+                         role = "rotor" | "amb" | "controller" | "none"
+    [[connections]]      from = "<unit>.<variable>", to = ["<unit>.<variable>", ...]
+    [supervision]        journals = [[x, y], ...] per AMB; currents = [[i_x, i_y], ...]
+
+The pseudo unit ``operation`` offers the scenario's signals ``omega_inner``,
+``omega_outer`` (rad/s) and ``load_force`` (N). Variable names are this
+description's; a scenario may map them onto a replacement FMU's own names
+(:class:`UnitSpec.variables`). The description is data, the master has no
+connection in code, so the same file can later be exported as an SSP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from fmus.model_data.records import ModelFileError, read_toml
+
+__all__ = [
+    "BUILTIN_FMUS",
+    "DEFAULT_SYSTEM_FILE",
+    "OPERATION_SIGNALS",
+    "ROLES",
+    "Connection",
+    "SystemDescription",
+    "UnitSpec",
+    "load_system",
+]
+
+#: The shipped system description (``scenarios/systems/``).
+DEFAULT_SYSTEM_FILE = Path(__file__).resolve().parents[1] / "systems" / "conventional_msds.toml"
+#: Built-in FMUs (model identifiers of :mod:`fmus.build`).
+BUILTIN_FMUS = ("DualRotor", "AMB", "Controller")
+#: What the master sets on a unit from the model and scenario.
+ROLES = ("rotor", "amb", "controller", "none")
+#: Signals of the pseudo unit ``operation``, with their units.
+OPERATION_SIGNALS = {"omega_inner": "rad/s", "omega_outer": "rad/s", "load_force": "N"}
+
+
+@dataclass(frozen=True)
+class UnitSpec:
+    """One unit of the system.
+
+    Attributes
+    ----------
+    name : str
+        Instance name.
+    fmu : str
+        A built-in FMU name or the absolute path of an ``.fmu`` file.
+    role : str
+        One of :data:`ROLES`.
+    variables : dict
+        Map from this description's variable names to the FMU's own names (only the
+        names that differ).
+    parameters : dict
+        Explicit parameter values by the FMU's own names, set after the role's.
+    """
+
+    name: str
+    fmu: str
+    role: str
+    variables: dict[str, str] = field(default_factory=dict)
+    parameters: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def builtin(self) -> bool:
+        """True for a built-in FMU (also runnable natively)."""
+        return self.fmu in BUILTIN_FMUS
+
+    def fmu_name(self, variable: str) -> str:
+        """The FMU's own name of a description variable."""
+        return self.variables.get(variable, variable)
+
+
+@dataclass(frozen=True)
+class Connection:
+    """One output feeding one or more inputs, ``(unit, variable)`` pairs."""
+
+    source: tuple[str, str]
+    targets: tuple[tuple[str, str], ...]
+
+
+@dataclass(frozen=True)
+class SystemDescription:
+    """Units, connections and supervision of a co-simulation."""
+
+    units: dict[str, UnitSpec]
+    connections: tuple[Connection, ...]
+    journals: tuple[tuple[str, str], ...]
+    currents: tuple[tuple[str, str], ...]
+    source: str = "<memory>"
+
+    def replace_units(self, overrides: dict[str, UnitSpec]) -> SystemDescription:
+        """A copy with some units replaced (by name)."""
+        units = dict(self.units)
+        units.update(overrides)
+        return SystemDescription(units, self.connections, self.journals, self.currents,
+                                 self.source)
+
+
+def _endpoint(text: Any, where: str, units: dict[str, UnitSpec]) -> tuple[str, str]:
+    if not isinstance(text, str) or "." not in text:
+        raise ModelFileError(f"{where}: expected \"<unit>.<variable>\", got {text!r}")
+    unit, variable = text.split(".", 1)
+    if unit != "operation" and unit not in units:
+        raise ModelFileError(
+            f"{where}: unknown unit {unit!r}; expected operation or one of {', '.join(units)}")
+    if unit == "operation" and variable not in OPERATION_SIGNALS:
+        raise ModelFileError(
+            f"{where}: operation has no signal {variable!r}; it has "
+            f"{', '.join(OPERATION_SIGNALS)}")
+    return unit, variable
+
+
+def unit_spec(name: str, table: dict[str, Any], where: str, base_dir: Path) -> UnitSpec:
+    """Read one ``[units.<name>]`` table; a relative FMU path is resolved from ``base_dir``."""
+    allowed = ("fmu", "role", "variables", "parameters")
+    for key in table:
+        if key not in allowed:
+            raise ModelFileError(
+                f"{where}.{key}: unknown key; expected one of {', '.join(allowed)}")
+    fmu = table.get("fmu")
+    if not isinstance(fmu, str) or not fmu:
+        raise ModelFileError(f"{where}.fmu: expected a built-in FMU name "
+                             f"({', '.join(BUILTIN_FMUS)}) or a path to an .fmu file")
+    if fmu not in BUILTIN_FMUS:
+        path = (base_dir / fmu).resolve()
+        if path.suffix != ".fmu":
+            raise ModelFileError(f"{where}.fmu: {fmu!r} is neither a built-in FMU "
+                                 f"({', '.join(BUILTIN_FMUS)}) nor an .fmu file")
+        fmu = str(path)
+    role = table.get("role", "none")
+    if role not in ROLES:
+        raise ModelFileError(f"{where}.role: expected one of {', '.join(ROLES)}, got {role!r}")
+    variables = table.get("variables", {})
+    if not isinstance(variables, dict) or not all(
+            isinstance(v, str) for v in variables.values()):
+        raise ModelFileError(f"{where}.variables: expected a table of strings")
+    parameters = table.get("parameters", {})
+    if not isinstance(parameters, dict):
+        raise ModelFileError(f"{where}.parameters: expected a table")
+    return UnitSpec(name, fmu, role, dict(variables), dict(parameters))
+
+
+def load_system(path: str | Path | None = None) -> SystemDescription:
+    """Read a system description; ``None`` reads the shipped conventional MSDS.
+
+    Raises
+    ------
+    ModelFileError
+        One line naming the file and the field.
+    """
+    path = Path(path) if path is not None else DEFAULT_SYSTEM_FILE
+    data = read_toml(path, "system description")
+    name = path.name
+    for key in data:
+        if key not in ("units", "connections", "supervision"):
+            raise ModelFileError(f"{name}: {key}: unknown section; expected units, connections, "
+                                 "supervision")
+    units = {n: unit_spec(n, t, f"{name}: units.{n}", path.parent)
+             for n, t in data.get("units", {}).items()}
+    if not units:
+        raise ModelFileError(f"{name}: units: at least one unit is required")
+    connections = []
+    fed: dict[tuple[str, str], str] = {}
+    for k, table in enumerate(data.get("connections", [])):
+        where = f"{name}: connections[{k}]"
+        extra = set(table) - {"from", "to"}
+        if extra:
+            raise ModelFileError(f"{where}.{sorted(extra)[0]}: unknown key; expected from, to")
+        source = _endpoint(table.get("from"), f"{where}.from", units)
+        targets = table.get("to")
+        if not isinstance(targets, list) or not targets:
+            raise ModelFileError(f"{where}.to: expected a non-empty array of \"<unit>.<variable>\"")
+        ends = tuple(_endpoint(t, f"{where}.to[{j}]", units) for j, t in enumerate(targets))
+        for end in ends:
+            if end[0] == "operation":
+                raise ModelFileError(f"{where}.to: operation signals cannot be inputs")
+            if end in fed:
+                raise ModelFileError(f"{where}.to: {'.'.join(end)} is already fed by {fed[end]}")
+            fed[end] = ".".join(source)
+        connections.append(Connection(source, ends))
+    sup = data.get("supervision", {})
+    pairs = {}
+    for key in ("journals", "currents"):
+        value = sup.get(key, [])
+        if not isinstance(value, list) or not all(
+                isinstance(p, list) and len(p) == 2 for p in value):
+            raise ModelFileError(f"{name}: supervision.{key}: expected an array of [x, y] pairs")
+        pairs[key] = tuple(
+            (".".join(_endpoint(p[0], f"{name}: supervision.{key}", units)),
+             ".".join(_endpoint(p[1], f"{name}: supervision.{key}", units))) for p in value)
+    return SystemDescription(units, tuple(connections), pairs["journals"], pairs["currents"],
+                             str(path))

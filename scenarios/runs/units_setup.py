@@ -1,0 +1,206 @@
+"""Open the units of a system for one run: FMUs through fmpy, or the unit classes natively.
+
+The role of a unit (system description) decides which parameters the master sets
+from the model and the scenario; a scenario's explicit ``parameters`` come last.
+Names are the system description's and go through the unit's variable mapping, so
+a replacement FMU with other names receives the same values. An FMU that is
+missing, not FMI 2.0 or not co-simulation is refused with one line naming the
+scenario field.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from pathlib import Path
+from typing import Any
+
+from fmus.amb_unit import AMBUnit, amb_parameter_values
+from fmus.controller_unit import ControllerUnit
+from fmus.dual_rotor_unit import DualRotorUnit, rotor_unbalance
+from fmus.model_data.model import MSDSModel
+from fmus.model_data.records import ModelFileError
+from fmus.ports import CoSimUnit
+from scenarios.cosim.system_description import SystemDescription, UnitSpec
+from scenarios.cosim.unit_handles import FMUHandle, NativeHandle, UnitHandle
+from scenarios.runs.scenario_file import Scenario
+
+__all__ = ["close_all", "open_units", "operation_signals", "role_parameters", "start_speeds"]
+
+_NATIVE: dict[str, type[CoSimUnit]] = {
+    "DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit,
+}
+
+
+def role_parameters(role: str, model: MSDSModel, scenario: Scenario,
+                    amb_model: str) -> dict[str, Any]:
+    """Parameter values (system-description names) of a unit with this role."""
+    sim = scenario.simulation
+    if role == "rotor":
+        rotor = model.rotor
+        values: dict[str, Any] = {
+            "model_file": str(scenario.model_path() or ""),
+            "load_disk": scenario.load.disk,
+            "load_direction": scenario.load.direction_rad,
+            "newmark_gamma": sim.newmark_gamma,
+            "newmark_beta": sim.newmark_beta,
+            "substeps": sim.rotor_substeps,
+        }
+        for inner, prefix in ((True, "unbalance_inner"), (False, "unbalance_outer")):
+            u = rotor_unbalance(rotor, inner)
+            values[f"{prefix}_eccentricity"] = 0.0 if u is None else u.eccentricity_m
+            values[f"{prefix}_phase"] = 0.0 if u is None else u.phase_rad
+        return values
+    if role == "amb":
+        values = amb_parameter_values(model.amb)
+        values["model"] = amb_model
+        return values
+    if role == "controller":
+        pid = controller_parameters(model, scenario)
+        return {
+            "kp": pid.kp, "ki": pid.ki_1_s, "kd": pid.kd_s,
+            "derivative_filter": pid.derivative_filter_time_constant_s,
+            "sensor_gain": pid.sensor_gain_v_m, "amplifier_gain": pid.amplifier_gain_a_v,
+            "current_limit": pid.current_limit_a,
+            "sample_time": scenario.controller.sample_time_s or sim.step_s,
+        }
+    return {}
+
+
+def controller_parameters(model: MSDSModel, scenario: Scenario) -> Any:
+    """The model's PID with the scenario's overrides."""
+    import dataclasses
+
+    try:
+        return dataclasses.replace(model.controller, **scenario.controller.overrides())
+    except ValueError as exc:
+        raise ModelFileError(f"{Path(scenario.source).name}: controller: {exc}") from None
+
+
+def start_speeds(scenario: Scenario, model: MSDSModel) -> tuple[float, float]:
+    """(omega_inner, speed ratio) at t0: the scenario's, or the model's where not given."""
+    op = scenario.operation
+    wi = op.omega_inner_rad_s if op.omega_inner_rad_s is not None else \
+        model.operation.omega_inner_rad_s
+    ratio = op.speed_ratio if op.speed_ratio is not None else model.operation.speed_ratio
+    return wi, ratio
+
+
+def operation_signals(scenario: Scenario, model: MSDSModel):
+    """The signal source: omega_inner(t), omega_outer(t) (rad/s), load_force(t) (N)."""
+    from rotor_fe.loads import half_cosine_ramp
+
+    op = scenario.operation
+    w0, ratio = start_speeds(scenario, model)
+    w1, ta, tr = op.run_up_to_rad_s, op.run_up_start_s, op.run_up_time_s
+    load = scenario.load
+
+    def signals(t: float, out) -> None:
+        if w1 is None or t <= ta:
+            wi = w0
+        elif t >= ta + tr:
+            wi = w1
+        else:
+            wi = w0 + (w1 - w0) * (t - ta) / tr
+        out[0] = wi
+        out[1] = ratio * wi
+        out[2] = load.force_n * half_cosine_ramp(t, load.start_time_s, load.ramp_time_s)
+
+    return signals
+
+
+def _check_fmu(spec: UnitSpec, path: Path, where: str) -> Any:
+    """The FMU's model description, after checking it is FMI 2.0 co-simulation."""
+    import zipfile
+    from xml.etree import ElementTree
+
+    from fmpy import read_model_description
+
+    if not path.is_file():
+        raise ModelFileError(f"{where}.fmu: FMU file not found: {path}")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    except (zipfile.BadZipFile, KeyError, ElementTree.ParseError) as exc:
+        raise ModelFileError(f"{where}.fmu: {path.name} is not a readable FMU "
+                             f"(no valid modelDescription.xml: {exc})") from None
+    version = root.get("fmiVersion", "?")
+    if version != "2.0":
+        raise ModelFileError(f"{where}.fmu: {path.name} is FMI {version}; expected FMI 2.0")
+    if root.find("CoSimulation") is None:
+        raise ModelFileError(f"{where}.fmu: {path.name} is not a co-simulation FMU "
+                             "(no CoSimulation element); expected FMI 2.0 co-simulation")
+    try:
+        return read_model_description(str(path), validate=False)
+    except Exception as exc:  # fmpy raises plain exceptions for malformed descriptions
+        raise ModelFileError(f"{where}.fmu: {path.name}: bad model description: {exc}") from None
+
+
+def _set_parameters(handle: UnitHandle, spec: UnitSpec, values: dict[str, Any], where: str,
+                    explicit: bool) -> None:
+    mapped: dict[str, Any] = {}
+    for name, value in values.items():
+        fmu_name = spec.fmu_name(name)
+        if fmu_name == "":
+            continue  # mapped away: the replacement has no such parameter
+        info = handle.variables.get(fmu_name)
+        if info is None or info.causality != "parameter":
+            have = sorted(v.name for v in handle.variables.values() if v.causality == "parameter")
+            field = f"parameters.{name}" if explicit else f"variables.{name}"
+            raise ModelFileError(f"{where}.{field}: the FMU of unit {spec.name!r} has no "
+                                 f"parameter {fmu_name!r}; its parameters are: {', '.join(have)}")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ModelFileError(f"{where}: parameter {name} is {value}")
+        mapped[fmu_name] = value
+    handle.set_parameters(mapped)
+
+
+def open_units(system: SystemDescription, scenario: Scenario, model: MSDSModel, amb_model: str,
+               backend: str, fmu_dir: Path | None = None) -> dict[str, UnitHandle]:
+    """Instantiate, parameterise and start (initialisation mode) every unit.
+
+    Parameters
+    ----------
+    system : SystemDescription
+        With the scenario's unit replacements applied.
+    backend : {"fmu", "native"}
+        ``native`` runs built-in units in process; a replaced (external) FMU always
+        runs as an FMU.
+    fmu_dir : Path, optional
+        Where the built-in FMUs are built (default ``build/fmus``).
+    """
+    handles: dict[str, UnitHandle] = {}
+    paths: dict[str, Path] | None = None
+    scenario_name = Path(scenario.source).name
+    try:
+        for name, spec in system.units.items():
+            where = f"{scenario_name}: units.{name}"
+            if spec.builtin and backend == "native":
+                handle: UnitHandle = NativeHandle(name, _NATIVE[spec.fmu]())
+            else:
+                if spec.builtin:
+                    if paths is None:
+                        from fmus.build import build_fmus
+
+                        paths = build_fmus(fmu_dir)
+                    path = paths[spec.fmu]
+                else:
+                    path = Path(spec.fmu)
+                md = _check_fmu(spec, path, where)
+                handle = FMUHandle(name, path, md)
+            handles[name] = handle
+            _set_parameters(handle, spec, role_parameters(spec.role, model, scenario, amb_model),
+                            where, explicit=False)
+            _set_parameters(handle, spec, spec.parameters, where, explicit=True)
+            handle.start(0.0)
+    except BaseException:
+        close_all(handles)
+        raise
+    return handles
+
+
+def close_all(handles: dict[str, UnitHandle]) -> None:
+    """Free every unit (FMU instances and their extracted folders)."""
+    for handle in handles.values():
+        with contextlib.suppress(Exception):
+            handle.close()

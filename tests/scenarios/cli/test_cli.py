@@ -1,0 +1,90 @@
+"""The msds command: run writes what it says, bad input is one line and exit code 2."""
+
+import json
+
+import pytest
+
+from fmus.model_data.records import DEFAULT_MODEL_FILE
+from scenarios.cli.main import main
+from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE
+
+SUMMARY_KEYS = {"backend", "amb_model", "step_s", "stop_time_s", "omega_inner_rad_s",
+                "omega_outer_rad_s", "load", "verdict", "amb_stiffness_at_centre",
+                "wall_time_s", "analysis"}
+FIGURES = ("disk1_time_history.png", "orbits.png", "disk1_spectrum.png",
+           "amb1_vertical_current.png", "force_current.png")
+
+
+def _scenario(tmp_path, text_changes):
+    text = DEFAULT_SCENARIO_FILE.read_text()
+    for old, new in text_changes:
+        assert old in text
+        text = text.replace(old, new)
+    text = text.replace('model = ""', f'model = "{DEFAULT_MODEL_FILE}"')
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    return path
+
+
+def test_run_writes_series_summary_and_figures(tmp_path, capsys):
+    path = _scenario(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.7"),
+                                ('amb_models = ["nmcm", "linear"]', 'amb_models = ["nmcm"]')])
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--backend", "native", "--out", str(out),
+                 "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert "nmcm [native]: stable" in printed
+    assert str(out) in printed
+    folder = out / "nmcm"
+    summary = json.loads((folder / "summary.json").read_text())
+    assert SUMMARY_KEYS <= set(summary)
+    assert summary["backend"] == "native" and summary["amb_model"] == "nmcm"
+    a = summary["analysis"]
+    assert {"x_fi_m", "y_fi_m", "x_fo_m", "y_fo_m"} <= set(a["probes"]["disk4"])
+    assert {"amb1_x", "amb3_y"} <= set(a["current_max_run_a"])
+    assert all(p["label"] and p["amplitude_m"] >= 0 for p in a["disk1_peaks"]["y"])
+    assert set(summary["amb_stiffness_at_centre"]) == {"amb1", "amb2", "amb3"}
+    header = (folder / "timeseries.csv").read_text().splitlines()[0]
+    assert header.startswith("t (s),operation.omega_inner (rad/s)")
+    assert "rotor.y_disk1 (m)" in header and "amb1.fy (N)" in header
+    for name in FIGURES:
+        assert (folder / name).stat().st_size > 10_000
+    assert set(json.loads((out / "summary.json").read_text())) == {"nmcm"}
+
+
+def test_touchdown_is_printed_written_and_in_the_summary(tmp_path, capsys):
+    path = _scenario(tmp_path, [("force_n = 200.0", "force_n = 3000.0"),
+                                ("ramp_time_s = 0.2", "ramp_time_s = 0.0"),
+                                ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')])
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--backend", "native", "--out", str(out),
+                 "--no-progress"]) == 0
+    assert "linear [native]: touchdown - touchdown at t = " in capsys.readouterr().out
+    summary = json.loads((out / "linear" / "summary.json").read_text())
+    assert summary["verdict"]["status"] == "touchdown"
+    assert summary["verdict"]["where"] == "AMB 1"
+    rows = (out / "linear" / "timeseries.csv").read_text().splitlines()
+    assert 2 < len(rows) < 3000
+    assert float(rows[-1].split(",")[0]) == pytest.approx(summary["verdict"]["time_s"])
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    (("stop_time_s = 3.0", "stop_time = 3.0"),
+     "case.toml: simulation.stop_time: unknown key; expected one of step_s, stop_time_s, "
+     "output_interval_s, coupling, order, rotor_substeps, newmark_gamma, newmark_beta, "
+     "touchdown_clearance_ratio, saturation_hold_s, backend"),
+    (("kp = 40.0", 'kp = "forty"'), "case.toml: controller.kp: expected a number, got 'forty'"),
+    (('coupling = "gauss-seidel"', 'coupling = "newton"'),
+     "case.toml: simulation.coupling: expected one of ['gauss-seidel', 'jacobi'], got 'newton'"),
+])
+def test_bad_scenario_is_one_line_and_exit_code_2(tmp_path, capsys, change, message):
+    path = _scenario(tmp_path, [change])
+    assert main(["run", str(path), "--backend", "native", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err == f"msds: error: {message}\n"
+    assert not (tmp_path / "o").exists()
+
+
+def test_missing_scenario_file(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "none.toml")]) == 2
+    assert capsys.readouterr().err.endswith("none.toml: scenario file not found\n")

@@ -1,0 +1,144 @@
+"""The co-simulation master on the native backend: coupling, convergence, verdicts."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from fmus.model_data.records import ModelFileError
+from scenarios.runs.run import prepare, run_model
+from scenarios.runs.scenario_file import parse_scenario
+from scenarios.studies.monolithic import MonolithicSettings, run_conventional_monolithic
+from tests.scenarios.scenario_builders import scenario_from
+
+
+def _disk1(result):
+    s = result.series
+    return np.column_stack([s.channel("rotor.x_disk1"), s.channel("rotor.y_disk1")])
+
+
+def _cosim(step_s, stop_s=0.25, coupling="gauss-seidel", **tables):
+    sc = scenario_from(amb_models=["linear"], step_s=step_s, stop_time_s=stop_s,
+                       coupling=coupling, **tables)
+    model, system = prepare(sc)
+    return run_model(sc, "linear", "native", model, system)[0]
+
+
+@pytest.fixture(scope="module")
+def convergence(reference_loop):
+    """Co-simulation (linear AMB law, Gauss-Seidel) against the monolithic run, same h."""
+    errors = {}
+    for h in (1e-4, 5e-5, 2.5e-5):
+        mono = run_conventional_monolithic(
+            reference_loop, 200.0, MonolithicSettings(step_s=h, stop_time_s=0.25),
+            probe_nodes=(2,))
+        cosim = _cosim(h)
+        x_ref = mono.node_history(2)
+        x = _disk1(cosim)
+        assert_allclose(cosim.series.t_s, mono.t_s, rtol=0, atol=1e-12)
+        errors[h] = float(np.abs(x - x_ref).max() / np.abs(x_ref).max())
+    return errors
+
+
+def test_cosimulation_converges_to_the_monolithic_solution(convergence):
+    """The coupling error (explicit k_s x over a step) is first order in h.
+
+    The monolithic reference couples the AMBs' k_s x implicitly and holds the PID
+    current, the co-simulation holds the whole AMB force over a step; the difference
+    must halve with h (ratio 2 +- 25 %) and is stated at the default h = 1e-4 s.
+    """
+    e = convergence
+    print(f"\nco-simulation vs monolithic, disk 1, 0-0.25 s: {e}")
+    assert e[1e-4] < 0.05
+    assert_allclose(e[1e-4] / e[5e-5], 2.0, rtol=0.25)
+    assert_allclose(e[5e-5] / e[2.5e-5], 2.0, rtol=0.25)
+
+
+def test_jacobi_destabilises_the_loop_gauss_seidel_does_not():
+    """Jacobi feeds every unit the outputs of t_k: the memoryless AMBs then act a full
+    step late and the controller sees x one step later, two extra steps of delay on a
+    loop whose high FE modes are already marginal (one-step spectral radius 0.9997 at
+    h = 1e-4 s). What we find: the Jacobi run at the default step grows until the
+    control current saturates, the Gauss-Seidel run stays stable.
+    """
+    jacobi = _cosim(1e-4, stop_s=0.3, coupling="jacobi")
+    gauss_seidel = _cosim(1e-4, stop_s=0.3)
+    assert jacobi.verdict.status == "current saturated"
+    assert gauss_seidel.verdict.status == "stable"
+    peak = np.abs(jacobi.series.channel("controller.i_y_amb1")).max()
+    assert peak == pytest.approx(3.0, rel=1e-12)
+
+
+def test_output_sampling_is_independent_of_the_step():
+    """output_interval 5 h records every 5th point of the same trajectory."""
+    fine = _cosim(1e-4, stop_s=0.05)
+    coarse = _cosim(1e-4, stop_s=0.05, simulation={"output_interval_s": 5e-4})
+    assert coarse.series.t_s.size == 101
+    assert_allclose(coarse.series.t_s, fine.series.t_s[::5], rtol=0, atol=1e-15)
+    assert_allclose(_disk1(coarse), _disk1(fine)[::5], rtol=0, atol=0)
+
+
+def test_runs_are_deterministic():
+    a, b = _cosim(1e-4, stop_s=0.03), _cosim(1e-4, stop_s=0.03)
+    assert np.array_equal(a.series.values, b.series.values)
+
+
+def test_touchdown_ends_the_run_with_a_verdict():
+    """A 3 kN step load on disk 1 throws the rotor onto the AMB 1 touchdown clearance."""
+    result = _cosim(1e-4, stop_s=0.2, load={"force_n": 3000.0, "ramp_time_s": 0.0})
+    v = result.verdict
+    assert v.status == "touchdown"
+    assert v.where == "AMB 1"
+    assert 0.0 < v.time_s < 0.2
+    assert result.steps < 2000
+    # what was computed is kept, up to the touchdown
+    assert_allclose(result.series.t_s[-1], v.time_s, rtol=0, atol=1e-12)
+    s = result.series
+    r = math.hypot(s.channel("rotor.x_amb1")[-1], s.channel("rotor.y_amb1")[-1])
+    assert r > 0.5 * 2e-3
+
+
+def test_saturated_current_is_a_verdict_not_an_abort():
+    """A low current limit with a large load: the current sits at its limit."""
+    result = _cosim(1e-4, stop_s=0.1, load={"force_n": 150.0, "ramp_time_s": 0.0},
+                    controller={"current_limit_a": 0.5})
+    assert result.verdict.status in ("current saturated", "touchdown")
+    i = result.series.channel("controller.i_y_amb1")
+    assert np.abs(i).max() == pytest.approx(0.5, rel=1e-12)
+
+
+def test_connection_to_a_missing_variable_lists_what_the_unit_has(tmp_path):
+    system = tmp_path / "sys.toml"
+    from scenarios.cosim.system_description import DEFAULT_SYSTEM_FILE
+
+    text = DEFAULT_SYSTEM_FILE.read_text().replace('to = ["amb1.i_x"]', 'to = ["amb1.i_q"]')
+    system.write_text(text)
+    sc = scenario_from(system=str(system), stop_time_s=0.001)
+    model, system_desc = prepare(sc)
+    with pytest.raises(ValueError, match=r"amb1\.i_q.*no Real input 'i_q'.*i_x, i_y, x, y"):
+        run_model(sc, "linear", "native", model, system_desc)
+
+
+@pytest.mark.parametrize(("table", "key", "value", "message"), [
+    ("simulation", "step", 1e-4, r"simulation\.step: unknown key; expected one of step_s"),
+    ("simulation", "step_s", "fast", r"simulation\.step_s: expected a number, got 'fast'"),
+    ("simulation", "coupling", "newton", r"simulation\.coupling: expected one of"),
+    ("load", "force_n", -5.0, r"load: force_n must be a finite number >= 0"),
+    ("simulation", "output_interval_s", 1.5e-4,
+     r"simulation: output_interval_s = 0.00015 must be a whole multiple of step_s"),
+])
+def test_bad_scenario_values_name_file_and_field(tmp_path, table, key, value, message):
+    data = {"scenario": {"name": "bad"}, table: {key: value}}
+    with pytest.raises(ModelFileError, match=r"^bad\.toml: " + message):
+        parse_scenario(data, tmp_path / "bad.toml")
+
+
+def test_unknown_section_and_missing_fmu(tmp_path):
+    with pytest.raises(ModelFileError, match=r"bad\.toml: simulaton: unknown section"):
+        parse_scenario({"scenario": {"name": "x"}, "simulaton": {}}, tmp_path / "bad.toml")
+    sc = scenario_from(units={"controller": {"fmu": str(tmp_path / "nope.fmu"),
+                                             "role": "controller"}})
+    model, system = prepare(sc)
+    with pytest.raises(ModelFileError, match=r"units\.controller\.fmu: FMU file not found"):
+        run_model(sc, "linear", "fmu", model, system)
