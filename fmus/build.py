@@ -31,9 +31,12 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from fmus.example_fmus import build_pid_board
+from fmus.fmu_binary import FMUBinaryError, compile_shim, install_binaries, runtime_record
+from fmus.gcc import CompileError
 from fmus.model_description import package_version
 
-__all__ = ["FMU_SCRIPTS", "FMUBuildError", "build_fmus", "default_dest", "fmu_paths",
+__all__ = ["EXAMPLE_FMU", "FMU_SCRIPTS", "FMUBuildError", "build_fmus", "default_dest", "fmu_paths",
            "source_digest"]
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -48,6 +51,13 @@ _PACKAGES = ("rotor_fe", "amb_nmcm", "controller", "fmus")
 _MANIFEST = "manifest.json"
 #: Run before the shipped packages by every FMU script, as top-level ``msds_fmu_bootstrap``.
 _BOOTSTRAP, _BOOTSTRAP_MODULE = "fmu_bootstrap.py", "msds_fmu_bootstrap"
+#: The C source of every FMU's binary (:mod:`fmus.fmu_binary`).
+_SHIM = "shim/msds_fmi2_shim.c"
+#: Build tools and the example vendor FMU's sources (in ``fmus/``): in the digest too.
+_TOOLS = ("fmu_binary.py", "gcc.py", "example_fmus.py", "examples/pid_board/pid_board.c",
+          "examples/pid_board/modelDescription.xml")
+#: The example vendor controller (C, :mod:`fmus.example_fmus`), built next to the units.
+EXAMPLE_FMU = "PIDBoard.fmu"
 #: Unit modules imported before building (see :func:`_import_units`).
 _UNIT_MODULES = ("fmus.slave", "fmus.dual_rotor_unit", "fmus.amb_unit", "fmus.controller_unit")
 
@@ -144,7 +154,7 @@ def _sources(root: Path) -> list[tuple[str, Path]]:
     shipped = sorted({rel for script in FMU_SCRIPTS.values()
                       for rel in _runtime_files(root, script)})
     files = [(rel.as_posix(), root / rel) for rel in shipped]
-    scripts = [*FMU_SCRIPTS.values(), _BOOTSTRAP]
+    scripts = [*FMU_SCRIPTS.values(), _BOOTSTRAP, _SHIM, *_TOOLS]
     return sorted(files + [(f"fmus/{s}", root / "fmus" / s) for s in scripts])
 
 
@@ -153,6 +163,7 @@ def _digest(sources: list[tuple[str, Path]]) -> str:
 
     digest = hashlib.sha256()
     digest.update(f"pythonfmu {pythonfmu.__version__}\nversion {package_version()}\n".encode())
+    digest.update(runtime_record().encode())  # the Python the binary will load
     for rel, path in sources:
         data = path.read_bytes()
         digest.update(f"{rel}\0{len(data)}\0".encode())
@@ -204,7 +215,8 @@ def _stage(root: Path, stage: Path) -> tuple[dict[str, list[Path]], dict[str, Pa
         script_paths[name] = Path(shutil.copy2(root / "fmus" / script, scripts / script))
         staged[f"fmus/{script}"] = script_paths[name]
         projects[name] = sorted(project.iterdir())
-    staged[f"fmus/{_BOOTSTRAP}"] = root / "fmus" / _BOOTSTRAP
+    for rel, path in _sources(root):  # the bootstrap, the shim, the tools
+        staged.setdefault(rel, path)
     return projects, script_paths, _digest(sorted(staged.items()))
 
 
@@ -248,11 +260,17 @@ def _build_all(root: Path, dest: Path) -> tuple[dict[str, Path], str]:
         projects, scripts, digest = _stage(root, Path(tmp) / "stage")
         out = Path(tmp) / "out"
         out.mkdir()
+        try:
+            shim = compile_shim(Path(tmp) / "shim.so")
+        except FMUBinaryError as exc:
+            raise FMUBuildError(str(exc)) from None
+        record = runtime_record()
         built = {}
         for name, script in scripts.items():
             fmu = Path(FmuBuilder.build_FMU(script, dest=out, project_files=projects[name]))
             if fmu.name != f"{name}.fmu":
                 raise FMUBuildError(f"{script.name} built {fmu.name}, expected {name}.fmu")
+            install_binaries(fmu, name, shim, record)
             built[name] = fmu
         for name, fmu in built.items():
             # copy into dest under a unique name, then rename: readers and concurrent
@@ -260,6 +278,10 @@ def _build_all(root: Path, dest: Path) -> tuple[dict[str, Path], str]:
             partial = dest / f".{name}.{os.getpid()}.{uuid.uuid4().hex}.part"
             shutil.copyfile(fmu, partial)
             os.replace(partial, paths[name])
+    try:
+        build_pid_board(dest)
+    except CompileError as exc:
+        raise FMUBuildError(str(exc)) from None
     return paths, digest
 
 
@@ -270,14 +292,15 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
     ----------
     dest : Path, optional
         Output folder; default ``<repo>/build/fmus``. Holds ``DualRotor.fmu``,
-        ``AMB.fmu``, ``Controller.fmu`` and ``manifest.json``.
+        ``AMB.fmu``, ``Controller.fmu``, the example vendor controller ``PIDBoard.fmu``
+        (C, :mod:`fmus.example_fmus`) and ``manifest.json``.
     force : bool
         Rebuild even if the FMUs are up to date.
 
     Returns
     -------
     dict of str to Path
-        FMU path by model identifier.
+        Path of each unit's FMU by model identifier (not the example's).
 
     Raises
     ------
@@ -293,7 +316,7 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
     paths = fmu_paths(dest)
     manifest = _read_manifest(dest)
     if (not force and manifest.get("sha256") == digest
-            and all(p.is_file() for p in paths.values())):
+            and all(p.is_file() for p in [*paths.values(), dest / EXAMPLE_FMU])):
         return paths
     if not FmuBuilder.has_binary():
         raise FMUBuildError(f"pythonfmu {pythonfmu.__version__} has no FMU binary for "
@@ -306,6 +329,7 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
         "pythonfmu": pythonfmu.__version__,
         "version": package_version(),
         "fmus": {name: path.name for name, path in paths.items()},
+        "example": EXAMPLE_FMU,
         "build_time_s": round(time.perf_counter() - started, 3),
     }
     (dest / _MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")

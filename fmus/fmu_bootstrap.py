@@ -20,11 +20,33 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
 
-__all__ = ["SHIPPED_PACKAGES", "forget_deleted_packages", "prepare_packages", "share_packages"]
+__all__ = ["SHIPPED_PACKAGES", "forget_deleted_packages", "prepare_packages",
+           "report_error_status", "share_packages", "take_error_status"]
 
 #: Top-level packages the FMUs ship in their ``resources`` folder (each FMU a part).
 SHIPPED_PACKAGES = ("pythonfmu", "fmus", "rotor_fe", "amb_nmcm", "controller")
+
+
+#: FMI status of the last unit error, per thread: the channel from the slave to the FMU's
+#: binary (``fmus/shim``), which pythonfmu leaves without (it returns fmi2Fatal for any
+#: exception).
+_ERROR_STATUS = threading.local()
+FMI2_ERROR, FMI2_FATAL = 3, 4
+
+
+def report_error_status(status: int) -> None:
+    """Record the FMI status the call that is about to fail should return (3 = fmi2Error)."""
+    _ERROR_STATUS.value = status
+
+
+def take_error_status() -> int:
+    """The status recorded by :func:`report_error_status` in this thread (then cleared);
+    fmi2Fatal if none was. Called by the FMU's binary after pythonfmu returned fmi2Fatal."""
+    status = getattr(_ERROR_STATUS, "value", FMI2_FATAL)
+    _ERROR_STATUS.value = FMI2_FATAL
+    return status
 
 
 def prepare_packages(resources: str) -> None:

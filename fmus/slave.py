@@ -13,8 +13,10 @@ and the exception's ``repr`` on a second line; the return value of
 ``fmi2Discard`` ("step not completed, may be retried"), which a master would take for
 a recoverable step failure. A unit error (a bad parameter, a changed step) is not
 recoverable, so the wrapper re-raises it as :class:`UnitError`, whose ``repr`` is the
-unit's message: the call returns ``fmi2Fatal``, fmpy raises ``FMICallException``
-naming the function, and the logger callback receives the message, e.g.
+unit's message: pythonfmu returns ``fmi2Fatal``, which the FMU's binary (the shim of
+:mod:`fmus.fmu_binary`) turns into ``fmi2Error`` (the error is this instance's, not
+the process's), fmpy raises ``FMICallException`` naming the function, and the logger
+callback receives the message, e.g.
 ``ControllerUnit: parameter sample_time must be finite > 0, got -1.0``.
 
 pythonfmu 0.7 pitfalls handled here: (1) it forwards log messages, this one
@@ -23,21 +25,18 @@ included, only if the FMU was instantiated with ``loggingOn`` (fmpy:
 queued with :meth:`Fmi2Slave.log` when the exception is raised is flushed with the
 exception pending, which loses the exception's text ("unknown error"), so the wrapper
 never logs; (3) a master that terminates and frees the instance after ``fmi2Fatal``
-would make pythonfmu release the slave's objects twice, see :func:`pin_before_raise`;
-(4) an exit-time use-after-free in the binary, see
-:func:`finalize_pythonfmu_at_exit`. The FMU scripts work around two more: a
+would make pythonfmu release the slave's objects twice, see :func:`pin_before_raise`.
+(Its exit-time use-after-free is handled by the FMU's binary, which releases
+pythonfmu's interpreter state at process exit.) The FMU scripts work around two more: a
 reference to the script's globals released at every instantiation, and packages
 imported by another FMU from a folder deleted since.
 """
 
 from __future__ import annotations
 
-import atexit
 import ctypes
-import os
 import sys
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any, ClassVar, NoReturn
 from xml.etree.ElementTree import Element
 
@@ -55,7 +54,7 @@ from fmus.model_description import (
 )
 from fmus.ports import CoSimUnit, Port, UnitParameterError
 
-__all__ = ["UnitError", "UnitSlave", "finalize_pythonfmu_at_exit", "pin_before_raise"]
+__all__ = ["UnitError", "UnitSlave", "pin_before_raise"]
 
 
 class UnitError(RuntimeError):
@@ -65,48 +64,8 @@ class UnitError(RuntimeError):
         return str(self)
 
 
-#: Binaries whose ``finalizePythonInterpreter`` is registered with ``atexit`` (process
-#: state by nature: it mirrors the loaded libraries).
-_FINALIZED_AT_EXIT: set[str] = set()
-
 _VARIABLE_TYPES: dict[str, type[ScalarVariable]] = {
     "Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
-
-
-def finalize_pythonfmu_at_exit(resources: str | None, model_identifier: str) -> None:
-    """Release pythonfmu's interpreter state before the process exits (Linux).
-
-    The pythonfmu 0.7 binary cannot be unloaded (it has GNU unique symbols), so it is
-    finalised at process exit, where its destructor function resets a global
-    ``shared_ptr`` after the C++ runtime has destroyed it: a write into freed memory
-    that, depending on the heap, aborts the process ("free(): corrupted unsorted
-    chunks"). Calling the library's ``finalizePythonInterpreter`` from an ``atexit``
-    handler, i.e. before, makes both later calls no-ops. Only for a Python host: if
-    pythonfmu started the interpreter itself (program name ``PythonFMU``), it also
-    finalises it, from that very call. Nothing is done if the FMU's binary is not
-    loaded (pythonfmu's builder instantiates the slave too). Any pythonfmu 0.7 slave
-    can call it from ``__init__``.
-
-    Parameters
-    ----------
-    resources : str or None
-        The FMU's ``resources`` folder, as pythonfmu passes it to the slave.
-    model_identifier : str
-        The FMU's model identifier (its binary's name).
-    """
-    if resources is None or not sys.platform.startswith("linux"):
-        return
-    if Path(sys.executable).name == "PythonFMU":
-        return
-    binary = str(Path(resources).parent / "binaries" / "linux64" / f"{model_identifier}.so")
-    if binary in _FINALIZED_AT_EXIT:
-        return
-    try:
-        library = ctypes.CDLL(binary, mode=os.RTLD_NOLOAD | os.RTLD_NOW)
-    except OSError:
-        return
-    _FINALIZED_AT_EXIT.add(binary)
-    atexit.register(library.finalizePythonInterpreter)
 
 
 def pin_before_raise(slave: Fmi2Slave) -> None:
@@ -163,7 +122,6 @@ class UnitSlave(Fmi2Slave):
         self.default_experiment = DefaultExperiment(start_time=0.0, step_size=DEFAULT_STEP_S)
         for vr, port in enumerate(self.unit.ports):
             self.register_variable(self._variable(vr, port), nested=False)
-        finalize_pythonfmu_at_exit(self.resources, type(self).__name__)
 
     # -- variables ---------------------------------------------------------------------
 
@@ -211,8 +169,14 @@ class UnitSlave(Fmi2Slave):
     def _fail(self, exc: BaseException) -> NoReturn:
         """Raise ``exc`` as :class:`UnitError`: pythonfmu returns fmi2Fatal, logs the text.
 
-        See :func:`pin_before_raise` for the reference taken first.
+        The error concerns this instance only, so the FMU's binary is told to return
+        fmi2Error instead (``msds_fmu_bootstrap.report_error_status``; absent when the
+        slave runs outside an FMU). See :func:`pin_before_raise` for the reference taken
+        first.
         """
+        channel = sys.modules.get("msds_fmu_bootstrap")
+        if channel is not None:
+            channel.report_error_status(channel.FMI2_ERROR)
         pin_before_raise(self)
         if isinstance(exc, UnitError):
             raise exc

@@ -147,18 +147,21 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _build(args: argparse.Namespace) -> int:
-    from fmus.build import build_fmus
+    from fmus.build import EXAMPLE_FMU, build_fmus
 
     t0 = time.perf_counter()
     paths = build_fmus(args.dest, force=args.force)
     for name, path in paths.items():
         print(f"{name}: {path}")
+    example = next(iter(paths.values())).with_name(EXAMPLE_FMU)
+    print(f"{example.stem}: {example} (the example vendor controller, C)")
     print(f"({time.perf_counter() - t0:.1f} s)")
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``msds`` console command."""
+    from fmus.build import FMUBuildError
     from scenarios.cosim.unit_handles import UnitCallError
 
     args = _parser().parse_args(argv)
@@ -170,6 +173,9 @@ def main(argv: list[str] | None = None) -> int:
         return commands[args.command](args)
     except (ModelFileError, ValueError) as exc:
         print(f"msds: error: {exc}", file=sys.stderr)
+        return 2
+    except FMUBuildError as exc:
+        print(f"msds: error: cannot build the FMUs: {exc}", file=sys.stderr)
         return 2
     except UnitCallError as exc:
         print(f"msds: error: {exc}", file=sys.stderr)

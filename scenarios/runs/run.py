@@ -29,6 +29,8 @@ from scenarios.cosim.master import CoSimulation, MasterResult, MasterSettings
 from scenarios.cosim.system_description import SystemDescription, load_system
 from scenarios.runs.scenario_file import Scenario
 from scenarios.runs.units_setup import (
+    build_needed_fmus,
+    check_fmu_files,
     close_all,
     controller_parameters,
     open_units,
@@ -153,6 +155,8 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
 
     backend = backend or scenario.simulation.backend
     model, system = prepare(scenario)
+    build_needed_fmus(system, backend, fmu_dir)
+    check_fmu_files(system, scenario)  # a bad FMU is refused before anything is written
     out_dir.mkdir(parents=True, exist_ok=True)
     curves = bearing_capacity_curves(model.amb)
     runs = []

@@ -25,7 +25,8 @@ from scenarios.cosim.system_description import SystemDescription, UnitSpec
 from scenarios.cosim.unit_handles import FMUHandle, NativeHandle, UnitHandle
 from scenarios.runs.scenario_file import Scenario
 
-__all__ = ["close_all", "open_units", "operation_signals", "role_parameters", "start_speeds"]
+__all__ = ["build_needed_fmus", "check_fmu_files", "close_all", "open_units",
+           "operation_signals", "role_parameters", "start_speeds"]
 
 _NATIVE: dict[str, type[CoSimUnit]] = {
     "DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit,
@@ -110,7 +111,7 @@ def operation_signals(scenario: Scenario, model: MSDSModel):
 
 
 def _check_fmu(spec: UnitSpec, path: Path, where: str) -> Any:
-    """The FMU's model description, after checking it is FMI 2.0 co-simulation."""
+    """The FMU's model description, after checking it is FMI 2.0 co-simulation for linux64."""
     import zipfile
     from xml.etree import ElementTree
 
@@ -121,19 +122,51 @@ def _check_fmu(spec: UnitSpec, path: Path, where: str) -> Any:
     try:
         with zipfile.ZipFile(path) as archive:
             root = ElementTree.fromstring(archive.read("modelDescription.xml"))
-    except (zipfile.BadZipFile, KeyError, ElementTree.ParseError) as exc:
+            names = set(archive.namelist())
+    except (zipfile.BadZipFile, KeyError, ElementTree.ParseError, OSError) as exc:
         raise ModelFileError(f"{where}.fmu: {path.name} is not a readable FMU "
                              f"(no valid modelDescription.xml: {exc})") from None
     version = root.get("fmiVersion", "?")
     if version != "2.0":
         raise ModelFileError(f"{where}.fmu: {path.name} is FMI {version}; expected FMI 2.0")
-    if root.find("CoSimulation") is None:
+    cosim = root.find("CoSimulation")
+    if cosim is None:
         raise ModelFileError(f"{where}.fmu: {path.name} is not a co-simulation FMU "
                              "(no CoSimulation element); expected FMI 2.0 co-simulation")
+    binary = f"binaries/linux64/{cosim.get('modelIdentifier', '?')}.so"
+    if binary not in names:
+        raise ModelFileError(f"{where}.fmu: {path.name} has no binary for this platform "
+                             f"(expected {binary})")
     try:
         return read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises plain exceptions for malformed descriptions
         raise ModelFileError(f"{where}.fmu: {path.name}: bad model description: {exc}") from None
+
+
+def build_needed_fmus(system: SystemDescription, backend: str,
+                      fmu_dir: Path | None = None) -> None:
+    """Build the project's FMUs if the run needs them: the FMU backend, or a replacement
+    FMU from the build folder (the example ``PIDBoard.fmu``); a no-op when up to date."""
+    from fmus.build import build_fmus, default_dest
+
+    folder = (default_dest() if fmu_dir is None else Path(fmu_dir)).resolve()
+    external = [Path(s.fmu).parent for s in system.units.values() if not s.builtin]
+    if backend == "fmu" or folder in external:
+        build_fmus(fmu_dir)
+
+
+def check_fmu_files(system: SystemDescription, scenario: Scenario) -> None:
+    """Check every replacement FMU of the system before anything runs or is written.
+
+    Raises
+    ------
+    ModelFileError
+        One line naming the scenario field (``units.<name>.fmu``) and the file.
+    """
+    scenario_name = Path(scenario.source).name
+    for name, spec in system.units.items():
+        if not spec.builtin:
+            _check_fmu(spec, Path(spec.fmu), f"{scenario_name}: units.{name}")
 
 
 def _set_parameters(handle: UnitHandle, spec: UnitSpec, values: dict[str, Any], where: str,

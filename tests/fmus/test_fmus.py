@@ -2,7 +2,7 @@
 
 Each FMU runs alone under fmpy and must reproduce its unit class (or the physics
 function the unit wraps) to 1e-12: the FMU executes the same code on the same values.
-The error path (a unit exception -> fmi2Fatal with the message logged), several
+The error path (a unit exception -> fmi2Error with the message logged), several
 instances in one process and the FMU's own copy of the packages are tested too; the
 build is tested in ``test_build.py``.
 """
@@ -144,13 +144,14 @@ def test_bad_parameter_raises_and_logs_the_variable(built_fmus, fmu_logger):
                      start_values={"sample_time": -1.0})
     shutil.rmtree(unzipdir, ignore_errors=True)
     assert caught.value.function == "fmi2ExitInitializationMode"
+    assert caught.value.status == 3  # fmi2Error: this instance's error, not fmi2Fatal
     assert any("parameter sample_time must be finite > 0, got -1.0" in text
                for _, text in messages), messages
 
 
 def test_step_error_raises_in_do_step_and_instance_can_be_freed(built_fmus, fmu_logger):
-    """The DualRotor refuses a changed step; terminating and freeing the instance after
-    fmi2Fatal, as the master's clean-up does, does not corrupt memory."""
+    """The DualRotor refuses a changed step (fmi2Error); terminating and freeing the
+    instance afterwards, as many masters do, does not corrupt memory."""
     logger, messages = fmu_logger
     fmu, vr, unzipdir = _instance(built_fmus["DualRotor"], logger)
     _initialise(fmu, vr)
@@ -158,6 +159,7 @@ def test_step_error_raises_in_do_step_and_instance_can_be_freed(built_fmus, fmu_
     with pytest.raises(FMICallException) as caught:
         fmu.doStep(H, 2 * H)
     assert caught.value.function == "fmi2DoStep"
+    assert caught.value.status == 3
     assert any("communication step changed" in text for _, text in messages), messages
     fmu.terminate()
     fmu.freeInstance()

@@ -1,6 +1,7 @@
 """The msds command: run writes what it says, bad input is one line and exit code 2."""
 
 import json
+import zipfile
 
 import pytest
 
@@ -88,3 +89,44 @@ def test_bad_scenario_is_one_line_and_exit_code_2(tmp_path, capsys, change, mess
 def test_missing_scenario_file(tmp_path, capsys):
     assert main(["run", str(tmp_path / "none.toml")]) == 2
     assert capsys.readouterr().err.endswith("none.toml: scenario file not found\n")
+
+
+def _bad_fmu(tmp_path, case):
+    """An FMU file that ``msds run`` must refuse, by case."""
+    path = tmp_path / f"{case}.fmu"
+    if case == "not_a_zip":
+        path.write_bytes(b"not a zip file")
+        return path
+    version = "3.0" if case == "fmi3" else "2.0"
+    kind = ('<ModelExchange modelIdentifier="Bad"/>' if case == "model_exchange"
+            else '<CoSimulation modelIdentifier="Bad"/>')
+    xml = (f'<?xml version="1.0" encoding="UTF-8"?><fmiModelDescription fmiVersion="{version}" '
+           f'modelName="Bad" guid="{{00000000-0000-0000-0000-000000000001}}" '
+           f'instantiationToken="x">{kind}<ModelVariables/><ModelStructure/>'
+           '</fmiModelDescription>')
+    with zipfile.ZipFile(path, "w") as archive:
+        if case != "no_model_description":
+            archive.writestr("modelDescription.xml", xml)
+        archive.writestr("binaries/win64/Bad.dll", b"\0")
+    return path
+
+
+@pytest.mark.parametrize(("case", "message"), [
+    ("not_a_zip", "is not a readable FMU"),
+    ("no_model_description", "is not a readable FMU (no valid modelDescription.xml"),
+    ("model_exchange", "is not a co-simulation FMU"),
+    ("fmi3", "is FMI 3.0; expected FMI 2.0"),
+    ("no_linux_binary", "has no binary for this platform (expected binaries/linux64/Bad.so)"),
+])
+def test_a_bad_fmu_is_one_line_exit_2_and_nothing_written(tmp_path, capsys, case, message):
+    fmu = _bad_fmu(tmp_path, case)
+    path = _scenario(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.01")])
+    path.write_text(path.read_text() + f'\n[units.controller]\nfmu = "{fmu}"\n'
+                    'role = "controller"\n')
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err
+    assert err.startswith(f"msds: error: case.toml: units.controller.fmu: {fmu.name} ")
+    assert message in err
+    assert not out.exists()
