@@ -61,6 +61,13 @@ class ForceLaw(Protocol):
         pairs +x, −x, +y, −y."""
         ...
 
+    def tangent(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float
+                ) -> tuple[float, float, float, float]:
+        """Diagonal of the law's Jacobian at one point: dfx/dx, dfy/dy (N/m), dfx/di_x,
+        dfy/di_y (N/A). (dfx/di_y = dfy/di_x = 0: each axis' pairs carry their own
+        current; dfx/dy is zero at the centre by symmetry and not reported.)"""
+        ...
+
     def forces_many(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
                     i_y_a: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Vectorised path with numpy broadcasting: (fx_n, fy_n) arrays."""

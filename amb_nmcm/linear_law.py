@@ -73,6 +73,13 @@ class LinearForceLaw:
         return (ks * x + ki * ix, ks * y + ki * iy, i0, i1, i2, i3,
                 scale * i0, scale * i1, scale * i2, scale * i3)
 
+    def tangent(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float
+                ) -> tuple[float, float, float, float]:
+        """dfx/dx, dfy/dy (N/m), dfx/di_x, dfy/di_y (N/A): k_s, k_s, k_i, k_i."""
+        check_operating_point(x_m, y_m, i_x_a, i_y_a, self._gap_m)
+        ks, ki = self.displacement_stiffness_n_m, self.current_stiffness_n_a
+        return ks, ks, ki, ki
+
     def forces_many(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
                     i_y_a: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Forces over broadcast arrays."""

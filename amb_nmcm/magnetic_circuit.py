@@ -264,6 +264,40 @@ def bearing_forces(x: float, y: float, ix: float, iy: float,
 
 
 @njit(cache=True)
+def bearing_tangent(x: float, y: float, ix: float, iy: float, c: NDArray[np.float64],
+                    d: float, h: float) -> tuple[float, float, float, float]:
+    """dfx/dx, dfy/dy (N/m) and dfx/dix, dfy/diy (N/A) by central differences.
+
+    Steps ``d`` (m) and ``h`` (A). The current derivatives re-solve only the pairs
+    that carry that current (+-x pairs for i_x, +-y pairs for i_y).
+    """
+    bias = c[_BIAS]
+    i0, i1 = max(bias + ix, 0.0), max(bias - ix, 0.0)
+    i2, i3 = max(bias + iy, 0.0), max(bias - iy, 0.0)
+    fx_p = fy_p = fx_m = fy_m = 0.0
+    for k, cur in ((0, i0), (1, i1), (2, i2), (3, i3)):
+        fx_a, _, _ = _pair(k, cur, x + d, y, c)
+        fx_b, _, _ = _pair(k, cur, x - d, y, c)
+        _, fy_a, _ = _pair(k, cur, x, y + d, c)
+        _, fy_b, _ = _pair(k, cur, x, y - d, c)
+        fx_p += fx_a
+        fx_m += fx_b
+        fy_p += fy_a
+        fy_m += fy_b
+    kxx = (fx_p - fx_m) / (2.0 * d)
+    kyy = (fy_p - fy_m) / (2.0 * d)
+    fx_hp = _pair(0, max(bias + ix + h, 0.0), x, y, c)[0] \
+        + _pair(1, max(bias - ix - h, 0.0), x, y, c)[0]
+    fx_hm = _pair(0, max(bias + ix - h, 0.0), x, y, c)[0] \
+        + _pair(1, max(bias - ix + h, 0.0), x, y, c)[0]
+    fy_hp = _pair(2, max(bias + iy + h, 0.0), x, y, c)[1] \
+        + _pair(3, max(bias - iy - h, 0.0), x, y, c)[1]
+    fy_hm = _pair(2, max(bias + iy - h, 0.0), x, y, c)[1] \
+        + _pair(3, max(bias - iy + h, 0.0), x, y, c)[1]
+    return kxx, kyy, (fx_hp - fx_hm) / (2.0 * h), (fy_hp - fy_hm) / (2.0 * h)
+
+
+@njit(cache=True)
 def bearing_forces_many(x: NDArray[np.float64], y: NDArray[np.float64],
                         ix: NDArray[np.float64], iy: NDArray[np.float64],
                         c: NDArray[np.float64], fx: NDArray[np.float64],

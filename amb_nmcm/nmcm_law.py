@@ -17,6 +17,7 @@ from amb_nmcm.magnetic_circuit import (
     bearing_forces_many,
     bearing_state,
     bearing_states_many,
+    bearing_tangent,
     circuit_constants,
 )
 from amb_nmcm.operating_point import check_operating_point, check_operating_points
@@ -56,6 +57,13 @@ class NMCMForceLaw:
         """Forces (N), coil currents (A) and pair gap flux densities (T) at one point."""
         x, y, ix, iy = check_operating_point(x_m, y_m, i_x_a, i_y_a, self._gap_m)
         return bearing_state(x, y, ix, iy, self._constants)
+
+    def tangent(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float
+                ) -> tuple[float, float, float, float]:
+        """dfx/dx, dfy/dy (N/m), dfx/di_x, dfy/di_y (N/A) at one point (central
+        differences: 5e-5 g0 in displacement, 1e-4 A in current, compiled)."""
+        x, y, ix, iy = check_operating_point(x_m, y_m, i_x_a, i_y_a, self._gap_m)
+        return bearing_tangent(x, y, ix, iy, self._constants, 5e-5 * self._gap_m, 1e-4)
 
     def forces_many(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
                     i_y_a: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -29,7 +29,7 @@ import numpy as np
 
 from controller.parameters import PIDParameters
 
-__all__ = ["DiscretePID", "PIDCoefficients", "PIDState", "pid_update"]
+__all__ = ["DiscretePID", "PIDCoefficients", "PIDState", "next_sample_law", "pid_update"]
 
 
 @dataclass(frozen=True)
@@ -159,6 +159,54 @@ def pid_update(
     out_current_a += increment
     out_current_a *= coeffs.amplifier_gain_a_v
     np.clip(out_current_a, -limit, limit, out=out_current_a)
+
+
+def next_sample_law(
+    coeffs: PIDCoefficients,
+    state: PIDState,
+    out_bias_a: np.ndarray,
+    out_gain_a_m: np.ndarray,
+) -> None:
+    r"""The current of the next sample as an affine function of its displacement.
+
+    With the state after the last sample, the next call of :func:`pid_update` with the
+    error :math:`e = -A_s x` returns, while neither the current limit nor the
+    conditional integration acts,
+
+    .. math::
+
+        i = b + G x, \qquad
+        G = -A_s A_a (K_p + g_I + g_D), \qquad
+        b = A_a \left(I + (g_I - g_D)\, e_{k-1} + a_D D\right)
+
+    (:math:`g_I, g_D, a_D`: :class:`PIDCoefficients`; before the first sample
+    :math:`e_{k-1} = e`, so :math:`G = -A_s A_a (K_p + 2 g_I)`, :math:`b = A_a I`). A
+    co-simulation unit hands this law to the rotor, which can then evaluate the
+    current at its own newest displacement when a master delivers the controller's
+    output one step late (Jacobi).
+
+    Parameters
+    ----------
+    coeffs : PIDCoefficients
+        Discrete coefficients.
+    state : PIDState
+        State after the last sample (not changed).
+    out_bias_a : ndarray
+        Receives b (A), shape ``(..., n_axes)``.
+    out_gain_a_m : ndarray
+        Receives G (A/m), same shape.
+    """
+    aa, gi, gd = coeffs.amplifier_gain_a_v, coeffs.integral_gain, coeffs.derivative_gain
+    if state.started:
+        gain = -coeffs.sensor_gain_v_m * aa * (coeffs.kp + gi + gd)
+        np.multiply(state.previous_error_v, gi - gd, out=out_bias_a)
+        out_bias_a += state.integral_v
+    else:
+        gain = -coeffs.sensor_gain_v_m * aa * (coeffs.kp + 2.0 * gi)
+        out_bias_a[...] = state.integral_v
+    out_bias_a += coeffs.derivative_pole * state.derivative_v
+    out_bias_a *= aa
+    out_gain_a_m[...] = gain
 
 
 class DiscretePID:

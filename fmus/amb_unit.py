@@ -4,9 +4,12 @@ Inputs: the journal position x, y relative to the bearing centre (m) and the
 control currents i_x, i_y (A). Outputs: the force on the rotor fx, fy (N), the coil
 currents of the pole pairs +x, -x, +y, -y (A) and their gap flux densities (T),
 computed from the inputs of the step (no internal state: the force law is
-algebraic). Parameters: ``model`` (``"nmcm"`` | ``"linear"``) and every field of
-:class:`amb_nmcm.parameters.AMBParameters`, its geometry and its steel, under the
-same names as the model file's ``[amb]`` table (``air_gap_m``,
+algebraic), and the local affine law at that point per axis,
+``f ≈ fx0 + dfx_dx x + dfx_dix i_x`` (:func:`amb_nmcm.force_law.local_affine_law`),
+which a rotor unit applies at its own newer position (interface-Jacobian coupling,
+:mod:`fmus.interface_coupling`). Parameters: ``model`` (``"nmcm"`` | ``"linear"``)
+and every field of :class:`amb_nmcm.parameters.AMBParameters`, its geometry and its
+steel, under the same names as the model file's ``[amb]`` table (``air_gap_m``,
 ``geometry.pole_height_m``, ``steel.power_exponent`` ...). The current and
 displacement stiffness at the centre, k_i and k_s, are calculated parameters.
 """
@@ -19,7 +22,7 @@ import typing
 
 from amb_nmcm.errors import ParameterError
 from amb_nmcm.force_interface import ForceLaw
-from amb_nmcm.force_law import linearize, make_force_law
+from amb_nmcm.force_law import linearize, local_affine_law, make_force_law
 from amb_nmcm.parameters import AMBParameters, NMCMGeometry, SteelBHCurve
 from fmus.model_data.amb_section import load_amb
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
@@ -81,6 +84,15 @@ def _ports() -> tuple[Port, ...]:
               for p in _PAIRS]
     ports += [output(f"b_{p}", "T", f"gap flux density under the {_PAIR_TEXT[p]} pole pair")
               for p in _PAIRS]
+    for axis in ("x", "y"):
+        ports += [
+            output(f"f{axis}0", "N", f"force along {axis} of the local affine law at zero "
+                   "displacement and current"),
+            output(f"df{axis}_d{axis}", "N/m", f"derivative of f{axis} in {axis} at the "
+                   "present operating point"),
+            output(f"df{axis}_di{axis}", "N/A", f"derivative of f{axis} in i_{axis} at the "
+                   "present operating point"),
+        ]
     ports += [
         Port("k_i", "calculatedParameter", "N/A", "current stiffness at the centre", 0.0),
         Port("k_s", "calculatedParameter", "N/m",
@@ -117,6 +129,8 @@ class AMBUnit(CoSimUnit):
         self._vr_in = tuple(vr(n) for n in ("x", "y", "i_x", "i_y"))
         self._vr_out = tuple(vr(n) for n in ("fx", "fy")) + tuple(
             vr(f"i_coil_{p}") for p in _PAIRS) + tuple(vr(f"b_{p}") for p in _PAIRS)
+        self._vr_law = tuple(vr(n) for n in ("fx0", "fy0", "dfx_dx", "dfy_dy", "dfx_dix",
+                                             "dfy_diy"))
         self.law: ForceLaw | None = None
 
     def amb_parameters(self) -> AMBParameters:
@@ -151,7 +165,11 @@ class AMBUnit(CoSimUnit):
         assert self.law is not None
         real = self.real
         x, y, ix, iy = (float(real[k]) for k in self._vr_in)
-        for k, value in zip(self._vr_out, self.law.state(x, y, ix, iy), strict=True):
+        state = self.law.state(x, y, ix, iy)
+        for k, value in zip(self._vr_out, state, strict=True):
+            real[k] = value
+        affine = local_affine_law(self.law, x, y, ix, iy, state[0], state[1])
+        for k, value in zip(self._vr_law, affine, strict=True):
             real[k] = value
 
     def do_step(self, time_s: float, step_s: float) -> None:

@@ -31,13 +31,13 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from fmus.example_fmus import build_pid_board
+from fmus.example_fmus import build_operation_signals, build_pid_board
 from fmus.fmu_binary import FMUBinaryError, compile_shim, install_binaries, runtime_record
 from fmus.gcc import CompileError
 from fmus.model_description import package_version
 
-__all__ = ["EXAMPLE_FMU", "FMU_SCRIPTS", "FMUBuildError", "build_fmus", "default_dest", "fmu_paths",
-           "source_digest"]
+__all__ = ["EXAMPLE_FMU", "FMU_SCRIPTS", "SIGNALS_FMU", "FMUBuildError", "build_fmus",
+           "default_dest", "fmu_paths", "source_digest"]
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 #: Model identifier (= FMU file stem) -> FMU script in ``fmus/``.
@@ -53,11 +53,15 @@ _MANIFEST = "manifest.json"
 _BOOTSTRAP, _BOOTSTRAP_MODULE = "fmu_bootstrap.py", "msds_fmu_bootstrap"
 #: The C source of every FMU's binary (:mod:`fmus.fmu_binary`).
 _SHIM = "shim/msds_fmi2_shim.c"
-#: Build tools and the example vendor FMU's sources (in ``fmus/``): in the digest too.
+#: Build tools and the C FMUs' sources (in ``fmus/``): in the digest too.
 _TOOLS = ("fmu_binary.py", "gcc.py", "example_fmus.py", "examples/pid_board/pid_board.c",
-          "examples/pid_board/modelDescription.xml")
+          "examples/pid_board/modelDescription.xml",
+          "examples/operation_signals/operation_signals.c",
+          "examples/operation_signals/modelDescription.xml")
 #: The example vendor controller (C, :mod:`fmus.example_fmus`), built next to the units.
 EXAMPLE_FMU = "PIDBoard.fmu"
+#: The operation-signal generator (C, :mod:`fmus.example_fmus`) of an exported SSP.
+SIGNALS_FMU = "OperationSignals.fmu"
 #: Unit modules imported before building (see :func:`_import_units`).
 _UNIT_MODULES = ("fmus.slave", "fmus.dual_rotor_unit", "fmus.amb_unit", "fmus.controller_unit")
 
@@ -280,6 +284,7 @@ def _build_all(root: Path, dest: Path) -> tuple[dict[str, Path], str]:
             os.replace(partial, paths[name])
     try:
         build_pid_board(dest)
+        build_operation_signals(dest)
     except CompileError as exc:
         raise FMUBuildError(str(exc)) from None
     return paths, digest
@@ -300,7 +305,7 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
     Returns
     -------
     dict of str to Path
-        Path of each unit's FMU by model identifier (not the example's).
+        Path of each unit's FMU by model identifier (not the C FMUs').
 
     Raises
     ------
@@ -316,7 +321,8 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
     paths = fmu_paths(dest)
     manifest = _read_manifest(dest)
     if (not force and manifest.get("sha256") == digest
-            and all(p.is_file() for p in [*paths.values(), dest / EXAMPLE_FMU])):
+            and all(p.is_file() for p in [*paths.values(), dest / EXAMPLE_FMU,
+                                          dest / SIGNALS_FMU])):
         return paths
     if not FmuBuilder.has_binary():
         raise FMUBuildError(f"pythonfmu {pythonfmu.__version__} has no FMU binary for "
@@ -330,6 +336,7 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
         "version": package_version(),
         "fmus": {name: path.name for name, path in paths.items()},
         "example": EXAMPLE_FMU,
+        "signals": SIGNALS_FMU,
         "build_time_s": round(time.perf_counter() - started, 3),
     }
     (dest / _MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from controller.parameters import PIDParameters
-from controller.pid import PIDCoefficients, PIDState, pid_update
+from controller.pid import PIDCoefficients, PIDState, next_sample_law, pid_update
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
 
 __all__ = ["AXES", "ControllerUnit"]
@@ -44,6 +44,13 @@ def _ports() -> tuple[Port, ...]:
     ports = [input_(a, "m", f"measured displacement {a[0]} at AMB {a[-1]}") for a in AXES]
     ports += [output(f"i_{a}", "A", f"control current of axis {a[0]} of AMB {a[-1]}")
               for a in AXES]
+    ports += [output(f"x_sampled_{a}", "m", f"displacement {a[0]} at AMB {a[-1]} of the last "
+                     "sample") for a in AXES]
+    ports += [output(f"i_next0_{a}", "A", f"current of the next sample of axis {a[0]} of AMB "
+                     f"{a[-1]} at zero displacement (affine law, unsaturated)") for a in AXES]
+    ports += [output(f"di_next_dx_{a}", "A/m", f"slope of the next sample's current of axis "
+                     f"{a[0]} of AMB {a[-1]} in its displacement") for a in AXES]
+    ports.append(output("i_limit", "A", "control current limit (the law's clip)"))
     ports += [parameter(name, unit, text, getattr(_DEFAULT, field))
               for name, field, unit, text in _GAINS]
     ports.append(parameter("sample_time", "s", "controller sample period T_s", 1.0e-4))
@@ -59,6 +66,13 @@ class ControllerUnit(CoSimUnit):
         super().__init__()
         self._in = self.value_references(AXES)
         self._out = self.value_references([f"i_{a}" for a in AXES])
+        self._out_sampled = self.value_references([f"x_sampled_{a}" for a in AXES])
+        self._out_bias = self.value_references([f"i_next0_{a}" for a in AXES])
+        self._out_gain = self.value_references([f"di_next_dx_{a}" for a in AXES])
+        self._vr_limit = self.value_reference("i_limit")
+        self._bias = np.zeros(len(AXES))
+        self._gain = np.zeros(len(AXES))
+        self._one_sample_per_step = True
         self._x = np.zeros(len(AXES))
         self._error = np.zeros(len(AXES))
         self._current = np.zeros(len(AXES))
@@ -82,6 +96,8 @@ class ControllerUnit(CoSimUnit):
         self.state = PIDState.zeros(len(AXES))
         self._t0 = float(start_time_s)
         self._samples = 0
+        self._one_sample_per_step = True  # until the first step tells h
+        self.real[self._vr_limit] = self.coefficients.current_limit_a
         self._sample()
 
     def _sample(self) -> None:
@@ -90,13 +106,29 @@ class ControllerUnit(CoSimUnit):
         np.multiply(self._x, -self.coefficients.sensor_gain_v_m, out=self._error)
         pid_update(self.coefficients, self.state, self._error, self._current)
         self.real[self._out] = self._current
+        self.real[self._out_sampled] = self._x
         self._samples += 1
+        self._publish_law()
+
+    def _publish_law(self) -> None:
+        """The next sample's affine law, or the held current if no sample is due next step."""
+        if self._one_sample_per_step:
+            next_sample_law(self.coefficients, self.state, self._bias, self._gain)
+        else:
+            self._bias[:] = self._current
+            self._gain[:] = 0.0
+        self.real[self._out_bias] = self._bias
+        self.real[self._out_gain] = self._gain
 
     def do_step(self, time_s: float, step_s: float) -> None:
         """Take every sample that falls in ``(time_s, time_s + step_s]``."""
         if self.coefficients is None:
             raise RuntimeError("Controller: do_step before initialise")
         ts = self.coefficients.sample_time_s
+        one = math.isclose(step_s, ts, rel_tol=1e-9)
+        if one != self._one_sample_per_step:
+            self._one_sample_per_step = one
+            self._publish_law()
         # index of the last sample instant <= t + h, tolerant to round-off in t
         last = math.floor((time_s + step_s - self._t0) / ts * (1.0 + 1e-12) + 1e-9)
         while self._samples <= last:

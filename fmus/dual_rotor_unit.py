@@ -7,6 +7,11 @@ disk. The unit advances :class:`rotor_fe.transient.DualRotorStepper` by
 (the three AMB sensor locations, the four disks and both ends of the inter-shaft
 bearing) and the two rotor angles at ``t + h``.
 
+AMB coupling (parameter ``amb_coupling``): ``"force"`` applies the AMB force inputs
+``fx_amb*``, ``fy_amb*`` as given (any AMB unit); ``"jacobian"`` applies the AMBs' and
+the controller's interface laws at the rotor's own state, the AMB stiffness implicitly
+(:mod:`fmus.interface_coupling`), which keeps a Jacobi master stable and accurate.
+
 The speeds given over a step are taken as the speeds at its end (the stepper
 integrates the angle by the trapezoid), so a run-up lags its ramp by one step.
 The model comes from the model file (parameter ``model_file``; empty = the
@@ -21,6 +26,8 @@ import math
 
 import numpy as np
 
+from fmus.interface_coupling import InterfaceCoupling, coupling_ports
+from fmus.model_data.records import reference_model_file
 from fmus.model_data.rotor_section import load_rotor
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
 from rotor_fe.assembly import RotorSystem, assemble
@@ -64,6 +71,7 @@ def _ports() -> tuple[Port, ...]:
         input_("omega_inner", "rad/s", "inner-rotor speed (signed)"),
         input_("omega_outer", "rad/s", "outer-rotor speed (signed; r_s = omega_outer/omega_inner)"),
         input_("load_force", "N", "magnitude of the static load on disk load_disk"),
+        *coupling_ports(),
     ]
     for probe in PROBES:
         for axis in ("x", "y"):
@@ -92,6 +100,9 @@ def _ports() -> tuple[Port, ...]:
         parameter("substeps", "1", "Newmark steps per communication step", 1, "Integer"),
         parameter("speed_tolerance", "rad/s",
                   "speed change that rebuilds the Newmark operator (0 = any)", 0.0),
+        parameter("amb_coupling", "1", "AMB coupling: force (the fx/fy inputs as given) or "
+                  "jacobian (the AMB and controller laws at the rotor's state)", "force",
+                  "String"),
     ]
     return tuple(ports)
 
@@ -122,9 +133,11 @@ class DualRotorUnit(CoSimUnit):
         self._load_dofs = (0, 0)
         self._substeps = 1
         self._step_s = math.nan
+        self.coupling = InterfaceCoupling(self)
+        self._jacobian = False
 
-    def _model(self) -> RotorModel:
-        path = str(self.get("model_file")) or None
+    def _model(self, resources_dir: str | None) -> RotorModel:
+        path = str(self.get("model_file")) or reference_model_file(resources_dir)
         rotor = load_rotor(path)
         unbalances = []
         for inner in (True, False):
@@ -142,7 +155,7 @@ class DualRotorUnit(CoSimUnit):
 
     def initialise(self, start_time_s: float, resources_dir: str | None) -> None:
         """Assemble the rotor; outputs = the centred rotor (0) and the start angles."""
-        rotor = self._model()
+        rotor = self._model(resources_dir)
         self.system = assemble(rotor)
         disk = int(self.get("load_disk"))
         if disk not in (1, 2, 3, 4):
@@ -154,6 +167,11 @@ class DualRotorUnit(CoSimUnit):
         for name in ("newmark_gamma", "newmark_beta"):
             self.real_parameter(name, 0.0, exclusive=True)
         self.real_parameter("speed_tolerance", 0.0)
+        coupling = str(self.get("amb_coupling"))
+        if coupling not in ("force", "jacobian"):
+            raise UnitParameterError(f"DualRotor: parameter amb_coupling must be 'force' or "
+                                     f"'jacobian', got {coupling!r}")
+        self._jacobian = coupling == "jacobian"
         self._nodes = probe_nodes(rotor)
         self._load = np.zeros(self.system.n_dof)
         self._load_dofs = self.system.translation_dofs(rotor.disk(f"disk{disk}").node)
@@ -174,6 +192,7 @@ class DualRotorUnit(CoSimUnit):
             gamma=float(self.real[self.value_reference("newmark_gamma")]),
             beta=float(self.real[self.value_reference("newmark_beta")]),
             speed_tolerance_rad_s=float(self.real[self.value_reference("speed_tolerance")]),
+            amb_stiffness_n_m=self.coupling.take_nominal_stiffness() if self._jacobian else None,
         )
 
     def do_step(self, time_s: float, step_s: float) -> None:
@@ -197,7 +216,11 @@ class DualRotorUnit(CoSimUnit):
             self._load[self._load_dofs[1]] = load * self._load_sin
             external = self._load
         stepper = self.stepper
+        if self._jacobian:
+            currents = self.coupling.currents(stepper.amb_displacements)
         for _ in range(self._substeps):
+            if self._jacobian:
+                self.coupling.forces(stepper.amb_displacements, currents, self._forces)
             out = stepper.advance(self._forces, wi, wo, external)
         real[self._out] = out
         real[self._vr_angles[0]] = stepper.inner.angle_rad

@@ -14,6 +14,13 @@ speed change, so no round-off accumulates at constant speed.
 The velocity matrix ``C + omega_i G_inner + omega_o G_outer`` uses the end-of-step
 speeds, and the step operator is rebuilt only when a speed differs from the one it
 was built with by more than ``speed_tolerance_rad_s`` (default 0: any change).
+
+AMB stiffness coupled implicitly: with ``amb_stiffness_n_m`` (one value per AMB axis,
+N/m, > 0 = negative stiffness) the AMB force of a step is
+``amb_forces + amb_stiffness * q_amb,n+1``, the second part at the end of the step,
+inside the Newmark solve (the effective stiffness is ``K - sum k e e^T`` at the AMB
+DOFs). A co-simulation unit uses it to apply the bearings' position dependence at the
+rotor's own new position rather than at the one the bearings saw.
 """
 
 from __future__ import annotations
@@ -95,6 +102,9 @@ class DualRotorStepper:
     speed_tolerance_rad_s : float
         Rebuild the step operator when a speed moved more than this from the speed it
         was built with (rad/s); 0 = on every change.
+    amb_stiffness_n_m : array_like (2 n_amb,), optional
+        Displacement stiffness of each AMB axis coupled implicitly (N/m), in the order
+        of ``amb_forces``; default none.
 
     Notes
     -----
@@ -114,6 +124,7 @@ class DualRotorStepper:
         gamma: float = DEFAULT_GAMMA,
         beta: float = DEFAULT_BETA,
         speed_tolerance_rad_s: float = 0.0,
+        amb_stiffness_n_m: Sequence[float] | None = None,
     ) -> None:
         if not math.isfinite(speed_tolerance_rad_s) or speed_tolerance_rad_s < 0.0:
             raise ValueError(
@@ -145,14 +156,26 @@ class DualRotorStepper:
         self.inner = RotorAngle(step_s, angle_inner0_rad, omega_inner0_rad_s)
         self.outer = RotorAngle(step_s, angle_outer0_rad, omega_outer0_rad_s)
         self._built_speeds = (float(omega_inner0_rad_s), float(omega_outer0_rad_s))
+        K = system.K.copy()
+        if amb_stiffness_n_m is not None:
+            k_amb = np.asarray(amb_stiffness_n_m, float)
+            if k_amb.shape != self._amb_dofs.shape or not np.all(np.isfinite(k_amb)):
+                raise ValueError(f"amb_stiffness_n_m must be {self._amb_dofs.size} finite "
+                                 f"values (N/m), got {amb_stiffness_n_m!r}")
+            K[self._amb_dofs, self._amb_dofs] -= k_amb
         self.integrator = NewmarkIntegrator(
-            system.M, system.K, system.velocity_matrix(*self._built_speeds), step_s, gamma, beta
+            system.M, K, system.velocity_matrix(*self._built_speeds), step_s, gamma, beta
         )
         f0 = system.unbalance_force(
             self.inner.angle_rad, self.outer.angle_rad, omega_inner0_rad_s, omega_outer0_rad_s
         )
         n = system.n_dof
         self.integrator.initialise(np.zeros(n), np.zeros(n), f0)
+
+    @property
+    def amb_displacements(self) -> NDArray[np.float64]:
+        """x, y at the AMB nodes now (m), in the order of ``amb_forces`` (a new array)."""
+        return self.integrator.q[self._amb_dofs]
 
     @property
     def step_count(self) -> int:
@@ -177,7 +200,8 @@ class DualRotorStepper:
         ----------
         amb_forces : ndarray (6,)
             ``[fx_amb1, fy_amb1, fx_amb2, fy_amb2, fx_amb3, fy_amb3]`` (N) on the rotor
-            at ``model.amb_nodes``, held over the step.
+            at ``model.amb_nodes``, held over the step (with ``amb_stiffness_n_m``: the
+            part of the AMB force that does not act through that stiffness).
         omega_inner_rad_s, omega_outer_rad_s : float
             Signed speeds at the end of the step (rad/s).
         external_force : ndarray (n_dof,), optional

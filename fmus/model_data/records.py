@@ -19,12 +19,26 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["DEFAULT_MODEL_FILE", "MODEL_SECTIONS", "ModelFileError", "build_record",
-           "model_tables", "read_toml"]
+           "model_tables", "read_toml", "reference_model_file"]
 
 #: The reference model data file, shipped inside every FMU that reads model data.
 DEFAULT_MODEL_FILE = Path(__file__).with_name("reference_msds.toml")
 #: Sections of a model data file.
 MODEL_SECTIONS = ("operation", "rotor", "amb", "controller")
+
+
+def reference_model_file(resources_dir: str | Path | None = None) -> Path:
+    """The reference model file: in an FMU's ``resources`` folder if given, else here.
+
+    A unit running in an FMU reads the copy of the FMU it was instantiated from: a
+    host may load the unit's code from an earlier FMU's folder, deleted since (fmpy's
+    ``simulate_fmu`` run twice; pythonfmu keeps the first slave class).
+    """
+    if resources_dir is not None:
+        candidate = Path(resources_dir) / "fmus" / "model_data" / DEFAULT_MODEL_FILE.name
+        if candidate.is_file():
+            return candidate
+    return DEFAULT_MODEL_FILE
 
 
 class ModelFileError(ValueError):

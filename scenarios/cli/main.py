@@ -8,6 +8,14 @@
 ``msds build [--force]``
     Build the DualRotor, AMB and Controller FMUs into ``build/fmus`` (``msds run``
     does this itself when a source or the model data changed).
+``msds export-ssp [SCENARIO] --out FILE.ssp [--amb-model nmcm|linear]``
+    Write the scenario's whole system (its FMUs, the operation signals as an FMU, the
+    connections, the parameter values the master sets, the step and stop time) as an
+    SSP 1.0 package, to run in another engine (fmpy.ssp, libcosim, ...).
+``msds masters [SCENARIO] [--amb-model nmcm|linear] [--force-coupling] [--backend B]``
+    The scenario under Gauss-Seidel and Jacobi: verdicts, disk-1 amplitudes at f_i and
+    f_o, their deviation from Gauss-Seidel (``--force-coupling`` adds both masters with
+    the AMB forces held over a step, the coupling before the interface laws).
 ``msds physics [MODEL] [--out DIR]``
     The physics-core report of a model file (default: the reference MSDS): modes,
     closed-loop stability, AMB force laws, a monolithic linear run against the
@@ -46,6 +54,20 @@ def _parser() -> argparse.ArgumentParser:
     from scenarios.cli.sweep_commands import add_parsers
 
     add_parsers(sub)
+    export = sub.add_parser("export-ssp", help="write the scenario's system as an SSP 1.0 file")
+    export.add_argument("scenario", nargs="?", type=Path,
+                        help="scenario TOML (default: scenarios/fig10_loaded.toml)")
+    export.add_argument("--out", type=Path, required=True, help="the .ssp file to write")
+    export.add_argument("--amb-model", choices=("nmcm", "linear"),
+                        help="AMB force law (default: the scenario's first amb_models entry)")
+    masters = sub.add_parser("masters", help="the scenario under Gauss-Seidel and Jacobi")
+    masters.add_argument("scenario", nargs="?", type=Path,
+                         help="scenario TOML (default: scenarios/fig10_loaded.toml)")
+    masters.add_argument("--amb-model", choices=("nmcm", "linear"),
+                         help="AMB force law (default: every amb_models entry)")
+    masters.add_argument("--force-coupling", action="store_true",
+                         help="also run with the AMB forces held over a step")
+    masters.add_argument("--backend", choices=("native", "fmu"), default="native")
     build = sub.add_parser("build", help="build the FMUs into build/fmus")
     build.add_argument("--force", action="store_true", help="rebuild even if up to date")
     build.add_argument("--dest", type=Path, help="folder (default build/fmus)")
@@ -146,8 +168,40 @@ def _run(args: argparse.Namespace) -> int:
     return status
 
 
+def _export_ssp(args: argparse.Namespace) -> int:
+    from scenarios.cosim.engine_runs import read_ssp_info
+    from scenarios.runs.scenario_file import load_scenario
+    from scenarios.runs.ssp_export import export_ssp
+
+    scenario = load_scenario(args.scenario)
+    path = export_ssp(scenario, args.out, args.amb_model)
+    info = read_ssp_info(path)
+    amb_model = args.amb_model or scenario.info.amb_models[0]
+    print(f"wrote {path}: {len(info.outputs)} components ({', '.join(info.outputs)}), "
+          f"AMB model {amb_model}, step {info.step_s:g} s, stop {info.stop_time_s:g} s")
+    return 0
+
+
+def _masters(args: argparse.Namespace) -> int:
+    from scenarios.runs.scenario_file import load_scenario
+    from scenarios.studies.master_agreement import compare_masters
+
+    scenario = load_scenario(args.scenario)
+    models = (args.amb_model,) if args.amb_model else scenario.info.amb_models
+    print(f"{scenario.info.name}: disk-1 amplitudes (um) and deviation from the first run")
+    for amb_model in models:
+        for run in compare_masters(scenario, amb_model, args.backend, args.force_coupling):
+            amplitudes = ", ".join(
+                f"{k[:-2]} {v * 1e6:.3f} ({run.deviation.get(k, 0.0) * 100:+.4f} %)"
+                for k, v in run.amplitudes_m.items())
+            print(f"  {amb_model:>6} {run.label:<22} {run.verdict:<17} {amplitudes}; rotor "
+                  f"max |diff| {run.max_rotor_difference:.2e} of range, "
+                  f"{run.macro_step_us:.0f} us per step")
+    return 0
+
+
 def _build(args: argparse.Namespace) -> int:
-    from fmus.build import EXAMPLE_FMU, build_fmus
+    from fmus.build import EXAMPLE_FMU, SIGNALS_FMU, build_fmus
 
     t0 = time.perf_counter()
     paths = build_fmus(args.dest, force=args.force)
@@ -155,6 +209,8 @@ def _build(args: argparse.Namespace) -> int:
         print(f"{name}: {path}")
     example = next(iter(paths.values())).with_name(EXAMPLE_FMU)
     print(f"{example.stem}: {example} (the example vendor controller, C)")
+    signals = example.with_name(SIGNALS_FMU)
+    print(f"{signals.stem}: {signals} (the operation signals of an exported SSP, C)")
     print(f"({time.perf_counter() - t0:.1f} s)")
     return 0
 
@@ -168,7 +224,8 @@ def main(argv: list[str] | None = None) -> int:
     from scenarios.cli.sweep_commands import paper_command, sweep_command
 
     commands = {"run": _run, "build": _build, "physics": _physics, "modes": _modes,
-                "sweep": sweep_command, "paper": paper_command}
+                "sweep": sweep_command, "paper": paper_command, "export-ssp": _export_ssp,
+                "masters": _masters}
     try:
         return commands[args.command](args)
     except (ModelFileError, ValueError) as exc:

@@ -16,7 +16,8 @@ communication point the master
    it (``touchdown``); a control current held at its limit longer than the hold
    time is recorded (``current saturated``, the run goes on);
 4. records every ``record_every``-th point into a preallocated
-   :class:`~scenarios.cosim.recorder.Recorder`.
+   :class:`~scenarios.cosim.recorder.Recorder` (all outputs but those the system
+   description's ``[recording] exclude`` names).
 
 Initialisation is one Gauss-Seidel pass in ``order``: each unit leaves
 initialisation mode with the outputs of the units before it as inputs.
@@ -26,6 +27,7 @@ no allocation on the master's side.
 
 from __future__ import annotations
 
+import fnmatch
 import math
 import time
 from collections.abc import Callable
@@ -34,7 +36,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from scenarios.cosim.recorder import Recorder, TimeSeries
-from scenarios.cosim.system_description import OPERATION_SIGNALS, SystemDescription
+from scenarios.cosim.system_description import (
+    OPERATION_SIGNALS,
+    SystemDescription,
+    connection_pairs,
+)
 from scenarios.cosim.unit_handles import RealPort, UnitCallError, UnitHandle
 
 __all__ = ["CoSimulation", "MasterResult", "MasterSettings", "SignalSource", "Verdict"]
@@ -204,17 +210,22 @@ class CoSimulation:
             self._variable(unit, variable, "output")  # raises with the list
         return unit, names.index(variable)
 
+    def _exists(self, unit: str, variable: str, causality: str) -> bool:
+        if unit == "operation":
+            return variable in self.output_names["operation"]
+        info = self.handles[unit].variables.get(self.system.units[unit].fmu_name(variable))
+        return info is not None and info.causality == causality and info.kind == "Real"
+
     def _resolve(self) -> None:
         targets: dict[str, list[tuple[int, str, int]]] = {n: [] for n in self.handles}
-        for c in self.system.connections:
-            src_unit, src_var = c.source
+        pairs, self.skipped_connections = connection_pairs(self.system, self._exists)
+        for (src_unit, src_var), (dst_unit, dst_var) in pairs:
             if src_unit == "operation":
                 src_index = self.output_names["operation"].index(src_var)
             else:
                 src_index = self._locate(f"{src_unit}.{src_var}")[1]
-            for dst_unit, dst_var in c.targets:
-                vr = self._variable(dst_unit, dst_var, "input")
-                targets[dst_unit].append((vr, src_unit, src_index))
+            vr = self._variable(dst_unit, dst_var, "input")
+            targets[dst_unit].append((vr, src_unit, src_index))
         for unit, items in targets.items():
             port = RealPort([vr for vr, _, _ in items])
             self.inputs[unit] = port
@@ -256,7 +267,11 @@ class CoSimulation:
         s = self.settings
         h, t0 = s.step_s, s.start_time_s
         names, units = self.channels()
-        recorder = Recorder(names, units, s.n_steps // s.record_every + 1)
+        recorded = np.array([k for k, name in enumerate(names) if not any(
+            fnmatch.fnmatchcase(name, pattern) for pattern in self.system.unrecorded)],
+            dtype=np.intp)
+        recorder = Recorder([names[k] for k in recorded], [units[k] for k in recorded],
+                            s.n_steps // s.record_every + 1)
         row, row_parts = self._row, self._row_parts
         order = [(u, self.handles[u], self.inputs[u], self.outputs[u]) for u in s.order]
         ops = self.outputs["operation"].values
@@ -274,7 +289,7 @@ class CoSimulation:
                 handle.exit_initialization()
                 handle.get_real(outputs)
             np.concatenate(row_parts, out=row)
-            recorder.row_buffer[:] = row
+            np.take(row, recorded, out=recorder.row_buffer)
             recorder.commit(t0)
             for k in range(1, s.n_steps + 1):
                 t = t0 + (k - 1) * h
@@ -302,7 +317,7 @@ class CoSimulation:
                     saturation = saturation or verdict
                     verdict = None
                 if k % s.record_every == 0 or verdict is not None:
-                    recorder.row_buffer[:] = row
+                    np.take(row, recorded, out=recorder.row_buffer)
                     recorder.commit(t_end)
                 if verdict is not None:
                     break

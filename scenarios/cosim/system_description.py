@@ -5,6 +5,8 @@ A TOML file (the shipped one is ``scenarios/systems/conventional_msds.toml``)::
     [units.<name>]       fmu = "DualRotor" | "AMB" | "Controller" | "<path>.fmu"
                          role = "rotor" | "amb" | "controller" | "none"
     [[connections]]      from = "<unit>.<variable>", to = ["<unit>.<variable>", ...]
+                         optional = true: left out where an FMU lacks the variable
+    [recording]          exclude = ["<unit>.<variable pattern>", ...] (fnmatch)
     [supervision]        journals = [[x, y], ...] per AMB; currents = [[i_x, i_y], ...]
 
 The pseudo unit ``operation`` offers the scenario's signals ``omega_inner``,
@@ -16,6 +18,7 @@ connection in code, so the same file can later be exported as an SSP.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,6 +33,7 @@ __all__ = [
     "Connection",
     "SystemDescription",
     "UnitSpec",
+    "connection_pairs",
     "load_system",
 ]
 
@@ -80,10 +84,16 @@ class UnitSpec:
 
 @dataclass(frozen=True)
 class Connection:
-    """One output feeding one or more inputs, ``(unit, variable)`` pairs."""
+    """One output feeding one or more inputs, ``(unit, variable)`` pairs.
+
+    ``optional``: an endpoint whose FMU lacks the variable is left out (the inputs keep
+    their start values) instead of being an error, e.g. the interface laws a vendor
+    controller does not provide.
+    """
 
     source: tuple[str, str]
     targets: tuple[tuple[str, str], ...]
+    optional: bool = False
 
 
 @dataclass(frozen=True)
@@ -95,13 +105,57 @@ class SystemDescription:
     journals: tuple[tuple[str, str], ...]
     currents: tuple[tuple[str, str], ...]
     source: str = "<memory>"
+    #: ``unit.variable`` patterns (fnmatch) of outputs not recorded.
+    unrecorded: tuple[str, ...] = ()
 
     def replace_units(self, overrides: dict[str, UnitSpec]) -> SystemDescription:
-        """A copy with some units replaced (by name)."""
+        """A copy with some units replaced (by name).
+
+        A variable a replacement maps to ``""`` (its FMU has no such variable) leaves
+        the connections: a connection from it is dropped, and so is a target on it;
+        the inputs it fed keep their start values.
+        """
         units = dict(self.units)
         units.update(overrides)
-        return SystemDescription(units, self.connections, self.journals, self.currents,
-                                 self.source)
+
+        def kept(end: tuple[str, str]) -> bool:
+            spec = units.get(end[0])
+            return spec is None or spec.fmu_name(end[1]) != ""
+
+        connections = []
+        for c in self.connections:
+            targets = tuple(t for t in c.targets if kept(t))
+            if kept(c.source) and targets:
+                connections.append(Connection(c.source, targets, c.optional))
+        return SystemDescription(units, tuple(connections), self.journals, self.currents,
+                                 self.source, self.unrecorded)
+
+
+Endpoint = tuple[str, str]
+
+
+def connection_pairs(system: SystemDescription,
+                     exists: Callable[[str, str, str], bool]
+                     ) -> tuple[list[tuple[Endpoint, Endpoint]], list[str]]:
+    """The (source, target) pairs to make, by description names, and the skipped ones.
+
+    ``exists(unit, variable, causality)`` says whether a unit's FMU has that Real
+    ``"output"`` or ``"input"`` (description name; the caller maps it). An optional
+    connection is left out where an endpoint is missing (``skipped`` names them); a
+    non-optional one is returned whatever ``exists`` says, for the caller to refuse.
+    """
+    pairs: list[tuple[Endpoint, Endpoint]] = []
+    skipped: list[str] = []
+    for c in system.connections:
+        if c.optional and not exists(*c.source, "output"):
+            skipped.append(".".join(c.source))
+            continue
+        for target in c.targets:
+            if c.optional and not exists(*target, "input"):
+                skipped.append(".".join(target))
+            else:
+                pairs.append((c.source, target))
+    return pairs, skipped
 
 
 def _endpoint(text: Any, where: str, units: dict[str, UnitSpec]) -> tuple[str, str]:
@@ -160,9 +214,9 @@ def load_system(path: str | Path | None = None) -> SystemDescription:
     data = read_toml(path, "system description")
     name = path.name
     for key in data:
-        if key not in ("units", "connections", "supervision"):
+        if key not in ("units", "connections", "supervision", "recording"):
             raise ModelFileError(f"{name}: {key}: unknown section; expected units, connections, "
-                                 "supervision")
+                                 "supervision, recording")
     units = {n: unit_spec(n, t, f"{name}: units.{n}", path.parent)
              for n, t in data.get("units", {}).items()}
     if not units:
@@ -171,9 +225,13 @@ def load_system(path: str | Path | None = None) -> SystemDescription:
     fed: dict[tuple[str, str], str] = {}
     for k, table in enumerate(data.get("connections", [])):
         where = f"{name}: connections[{k}]"
-        extra = set(table) - {"from", "to"}
+        extra = set(table) - {"from", "to", "optional"}
         if extra:
-            raise ModelFileError(f"{where}.{sorted(extra)[0]}: unknown key; expected from, to")
+            raise ModelFileError(f"{where}.{sorted(extra)[0]}: unknown key; expected from, to, "
+                                 "optional")
+        optional = table.get("optional", False)
+        if not isinstance(optional, bool):
+            raise ModelFileError(f"{where}.optional: expected true or false, got {optional!r}")
         source = _endpoint(table.get("from"), f"{where}.from", units)
         targets = table.get("to")
         if not isinstance(targets, list) or not targets:
@@ -185,7 +243,7 @@ def load_system(path: str | Path | None = None) -> SystemDescription:
             if end in fed:
                 raise ModelFileError(f"{where}.to: {'.'.join(end)} is already fed by {fed[end]}")
             fed[end] = ".".join(source)
-        connections.append(Connection(source, ends))
+        connections.append(Connection(source, ends, optional))
     sup = data.get("supervision", {})
     pairs = {}
     for key in ("journals", "currents"):
@@ -196,5 +254,13 @@ def load_system(path: str | Path | None = None) -> SystemDescription:
         pairs[key] = tuple(
             (".".join(_endpoint(p[0], f"{name}: supervision.{key}", units)),
              ".".join(_endpoint(p[1], f"{name}: supervision.{key}", units))) for p in value)
+    recording = data.get("recording", {})
+    if not isinstance(recording, dict) or set(recording) - {"exclude"}:
+        raise ModelFileError(f"{name}: recording: expected a table with the key exclude")
+    exclude = recording.get("exclude", [])
+    if not isinstance(exclude, list) or not all(isinstance(e, str) and "." in e
+                                                for e in exclude):
+        raise ModelFileError(f"{name}: recording.exclude: expected an array of "
+                             "\"<unit>.<variable pattern>\" strings")
     return SystemDescription(units, tuple(connections), pairs["journals"], pairs["currents"],
-                             str(path))
+                             str(path), tuple(exclude))

@@ -6,12 +6,19 @@ Names are the system description's and go through the unit's variable mapping, s
 a replacement FMU with other names receives the same values. An FMU that is
 missing, not FMI 2.0 or not co-simulation is refused with one line naming the
 scenario field.
+
+What the master sets is computed in one place, :func:`unit_parameter_values` (the
+role's values, then the explicit ones, by the FMU's own names) and
+:func:`operation_signal_settings` (the operation signals); :func:`open_units` and the
+SSP export (:mod:`scenarios.runs.ssp_export`) both use them.
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,11 +29,12 @@ from fmus.model_data.model import MSDSModel
 from fmus.model_data.records import ModelFileError
 from fmus.ports import CoSimUnit
 from scenarios.cosim.system_description import SystemDescription, UnitSpec
-from scenarios.cosim.unit_handles import FMUHandle, NativeHandle, UnitHandle
+from scenarios.cosim.unit_handles import FMUHandle, NativeHandle, UnitHandle, VariableInfo
 from scenarios.runs.scenario_file import Scenario
 
-__all__ = ["build_needed_fmus", "check_fmu_files", "close_all", "open_units",
-           "operation_signals", "role_parameters", "start_speeds"]
+__all__ = ["OperationSignalSettings", "build_needed_fmus", "check_fmu_files", "close_all",
+           "fmu_variables", "open_units", "operation_signal_settings", "operation_signals",
+           "role_parameters", "start_speeds", "unit_fmus", "unit_parameter_values"]
 
 _NATIVE: dict[str, type[CoSimUnit]] = {
     "DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit,
@@ -87,14 +95,53 @@ def start_speeds(scenario: Scenario, model: MSDSModel) -> tuple[float, float]:
     return wi, ratio
 
 
-def operation_signals(scenario: Scenario, model: MSDSModel):
+@dataclass(frozen=True)
+class OperationSignalSettings:
+    """What the operation signals of a scenario are made of.
+
+    Attributes
+    ----------
+    omega_inner_rad_s : float
+        Inner-rotor speed (rad/s): constant, or before the run-up.
+    speed_ratio : float
+        r_s = omega_outer / omega_inner (-).
+    run_up_to_rad_s : float or None
+        End speed of a linear run-up (rad/s); None = constant speed.
+    run_up_start_s, run_up_time_s : float
+        Start and duration of the run-up (s).
+    load_force_n : float
+        Static disk load once ramped up (N).
+    load_start_s, load_ramp_time_s : float
+        Start and duration of the half-cosine load ramp (s).
+    """
+
+    omega_inner_rad_s: float
+    speed_ratio: float
+    run_up_to_rad_s: float | None
+    run_up_start_s: float
+    run_up_time_s: float
+    load_force_n: float
+    load_start_s: float
+    load_ramp_time_s: float
+
+
+def operation_signal_settings(scenario: Scenario, model: MSDSModel) -> OperationSignalSettings:
+    """The operation signals' settings: the scenario's, the model's speeds where not given."""
+    op, load = scenario.operation, scenario.load
+    w0, ratio = start_speeds(scenario, model)
+    return OperationSignalSettings(w0, ratio, op.run_up_to_rad_s, op.run_up_start_s,
+                                   op.run_up_time_s, load.force_n, load.start_time_s,
+                                   load.ramp_time_s)
+
+
+def operation_signals(scenario: Scenario, model: MSDSModel) -> Callable[[float, Any], None]:
     """The signal source: omega_inner(t), omega_outer(t) (rad/s), load_force(t) (N)."""
     from rotor_fe.loads import half_cosine_ramp
 
-    op = scenario.operation
-    w0, ratio = start_speeds(scenario, model)
-    w1, ta, tr = op.run_up_to_rad_s, op.run_up_start_s, op.run_up_time_s
-    load = scenario.load
+    s = operation_signal_settings(scenario, model)
+    w0, ratio = s.omega_inner_rad_s, s.speed_ratio
+    w1, ta, tr = s.run_up_to_rad_s, s.run_up_start_s, s.run_up_time_s
+    force, load_start, ramp = s.load_force_n, s.load_start_s, s.load_ramp_time_s
 
     def signals(t: float, out) -> None:
         if w1 is None or t <= ta:
@@ -105,7 +152,7 @@ def operation_signals(scenario: Scenario, model: MSDSModel):
             wi = w0 + (w1 - w0) * (t - ta) / tr
         out[0] = wi
         out[1] = ratio * wi
-        out[2] = load.force_n * half_cosine_ramp(t, load.start_time_s, load.ramp_time_s)
+        out[2] = force * half_cosine_ramp(t, load_start, ramp)
 
     return signals
 
@@ -169,23 +216,100 @@ def check_fmu_files(system: SystemDescription, scenario: Scenario) -> None:
             _check_fmu(spec, Path(spec.fmu), f"{scenario_name}: units.{name}")
 
 
-def _set_parameters(handle: UnitHandle, spec: UnitSpec, values: dict[str, Any], where: str,
-                    explicit: bool) -> None:
+def fmu_variables(model_description: Any) -> dict[str, VariableInfo]:
+    """The variables of an FMU by name, as the master sees them (fmpy model description)."""
+    return {v.name: VariableInfo(v.name, v.valueReference, v.type, v.causality, v.unit or "")
+            for v in model_description.modelVariables}
+
+
+def _mapped_parameters(spec: UnitSpec, values: dict[str, Any],
+                       variables: Mapping[str, VariableInfo], where: str,
+                       explicit: bool) -> dict[str, Any]:
+    """``values`` by the FMU's own names, checked against its variables."""
     mapped: dict[str, Any] = {}
     for name, value in values.items():
         fmu_name = spec.fmu_name(name)
         if fmu_name == "":
             continue  # mapped away: the replacement has no such parameter
-        info = handle.variables.get(fmu_name)
+        info = variables.get(fmu_name)
         if info is None or info.causality != "parameter":
-            have = sorted(v.name for v in handle.variables.values() if v.causality == "parameter")
+            have = sorted(v.name for v in variables.values() if v.causality == "parameter")
             field = f"parameters.{name}" if explicit else f"variables.{name}"
             raise ModelFileError(f"{where}.{field}: the FMU of unit {spec.name!r} has no "
                                  f"parameter {fmu_name!r}; its parameters are: {', '.join(have)}")
         if isinstance(value, float) and not math.isfinite(value):
             raise ModelFileError(f"{where}: parameter {name} is {value}")
         mapped[fmu_name] = value
-    handle.set_parameters(mapped)
+    return mapped
+
+
+def unit_parameter_values(spec: UnitSpec, model: MSDSModel, scenario: Scenario, amb_model: str,
+                          variables: Mapping[str, VariableInfo]) -> dict[str, Any]:
+    """The parameter values the master sets on one unit, by the FMU's own names.
+
+    The role's values (:func:`role_parameters`) through the unit's variable mapping,
+    then the explicit ``parameters`` (which win for a name given twice); a name
+    mapped to ``""`` is left out. The value is the one the master passes to the FMU's
+    setter of the variable's type (``variables[name].kind``).
+
+    Parameters
+    ----------
+    spec : UnitSpec
+        The unit (its role, mapping and explicit parameters).
+    amb_model : {"nmcm", "linear"}
+        The AMB force law of the run.
+    variables : mapping of str to VariableInfo
+        The FMU's variables by name (:func:`fmu_variables`).
+
+    Raises
+    ------
+    ModelFileError
+        A name the FMU lacks or that is no parameter, a value that is not finite: one
+        line naming the scenario field.
+    """
+    where = f"{Path(scenario.source).name}: units.{spec.name}"
+    values = _mapped_parameters(spec, role_parameters(spec.role, model, scenario, amb_model),
+                                variables, where, explicit=False)
+    values.update(_mapped_parameters(spec, spec.parameters, variables, where, explicit=True))
+    return values
+
+
+def unit_fmus(system: SystemDescription, scenario: Scenario,
+              fmu_dir: Path | None = None) -> dict[str, tuple[Path, Any]]:
+    """Every unit's FMU file and model description, checked (built-in ones built if needed).
+
+    Replacement FMUs from outside the build folder are checked first, before anything
+    is built (the build folder's own, e.g. ``PIDBoard.fmu``, after the build).
+
+    Raises
+    ------
+    ModelFileError
+        A replacement FMU that is missing, not FMI 2.0 co-simulation or without a
+        linux64 binary (one line naming ``units.<name>.fmu``).
+    """
+    from fmus.build import build_fmus, default_dest
+
+    scenario_name = Path(scenario.source).name
+    folder = (default_dest() if fmu_dir is None else Path(fmu_dir)).resolve()
+
+    def built_here(spec: UnitSpec) -> bool:
+        return spec.builtin or Path(spec.fmu).resolve().parent == folder
+
+    found: dict[str, tuple[Path, Any]] = {}
+
+    def check(names: list[str], paths: dict[str, Path]) -> None:
+        for name in names:
+            spec = system.units[name]
+            path = paths[spec.fmu] if spec.builtin else Path(spec.fmu)
+            found[name] = (path, _check_fmu(spec, path, f"{scenario_name}: units.{name}"))
+
+    # replacements from elsewhere first, before anything is built
+    check([n for n, s in system.units.items() if not built_here(s)], {})
+    later = [n for n, s in system.units.items() if built_here(s)]
+    if later:
+        check(later, build_fmus(fmu_dir))
+    found = {name: found[name] for name in system.units}
+    return found
 
 
 def open_units(system: SystemDescription, scenario: Scenario, model: MSDSModel, amb_model: str,
@@ -222,9 +346,11 @@ def open_units(system: SystemDescription, scenario: Scenario, model: MSDSModel, 
                 md = _check_fmu(spec, path, where)
                 handle = FMUHandle(name, path, md)
             handles[name] = handle
-            _set_parameters(handle, spec, role_parameters(spec.role, model, scenario, amb_model),
-                            where, explicit=False)
-            _set_parameters(handle, spec, spec.parameters, where, explicit=True)
+            handle.set_parameters(_mapped_parameters(
+                spec, role_parameters(spec.role, model, scenario, amb_model), handle.variables,
+                where, explicit=False))
+            handle.set_parameters(_mapped_parameters(spec, spec.parameters, handle.variables,
+                                                     where, explicit=True))
             handle.start(0.0)
     except BaseException:
         close_all(handles)

@@ -60,7 +60,8 @@ def _extract(fmu: Path, folder: Path) -> Path:
 def write_plan(scenario, amb_model: str, fmu_dir: Path, folder: Path):
     """Run the fmpy master on ``scenario`` and write what it did as the C host's plan.
 
-    Returns (plan path, signals path, the master's result).
+    Returns (plan path, signals path, the master's result, the names of the host's
+    CSV columns after the time).
     """
     model, system = prepare(scenario)
     recorded: dict[str, dict] = {}
@@ -117,9 +118,10 @@ def write_plan(scenario, amb_model: str, fmu_dir: Path, folder: Path):
         signal_file = folder / "signals.txt"
         signal_file.write_text("\n".join(rows) + "\n")
         result = cosim.run()
+        columns = cosim.channels()[0]
     finally:
         close_all(handles)
-    return plan, signal_file, result
+    return plan, signal_file, result, columns
 
 
 def _run_host(c_host, plan, signals, out, env=HOST_ENV):
@@ -150,8 +152,9 @@ def test_c_host_equals_the_fmpy_master(c_host, built_fmus, tmp_path, amb_model):
     scenario = scenario_from(amb_models=[amb_model], stop_time_s=0.2,
                              load={"force_n": 200.0, "ramp_time_s": 0.1})
     fmu_dir = next(iter(built_fmus.values())).parent
-    plan, signals, result = write_plan(scenario, amb_model, fmu_dir, tmp_path)
+    plan, signals, result, columns = write_plan(scenario, amb_model, fmu_dir, tmp_path)
     expected = np.column_stack([result.series.t_s, result.series.values])
+    recorded = [0] + [1 + columns.index(name) for name in result.series.names]
     scale = np.ptp(expected, axis=0)
     scale[scale == 0.0] = 1.0
     for run in range(3 if amb_model == "nmcm" else 1):
@@ -163,7 +166,8 @@ def test_c_host_equals_the_fmpy_master(c_host, built_fmus, tmp_path, amb_model):
         print(f"\n{amb_model}: C host {done.stdout.strip()}; fmpy master "
               f"{result.macro_step_us:.1f} us per macro step")
         got = np.loadtxt(out, delimiter=",")
-        assert got.shape == expected.shape == (2001, 1 + len(result.series.names))
+        assert got.shape == (2001, 1 + len(columns))
+        got = got[:, recorded]  # the master does not record the interface laws
         worst = float(np.max(np.abs(got - expected) / scale))
         assert worst <= 1e-12
 

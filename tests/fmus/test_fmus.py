@@ -238,3 +238,24 @@ def test_fmu_runs_its_own_copy_of_the_packages(built_fmus, tmp_path):
         assert os.path.realpath(path).startswith(resources + os.sep), (name, path)
     fx = make_force_law(load_model().amb).forces(2e-4, 0.0, 0.0, 0.0)[0]
     assert report["fx"] == pytest.approx(fx, rel=1e-12)
+
+
+_TWICE = textwrap.dedent("""
+    import sys
+    from fmpy import simulate_fmu
+    for run in range(3):
+        simulate_fmu(sys.argv[1], stop_time=1e-3, output_interval=1e-4)
+    print("ok")
+""")
+
+
+@pytest.mark.parametrize("name", list(UNITS))
+def test_simulate_fmu_runs_again_after_its_folder_is_gone(built_fmus, name, tmp_path):
+    """fmpy's simulate_fmu deletes the extracted folder after each run; pythonfmu keeps
+    the first run's slave class, so the unit must read its data from the folder of the
+    instance it serves (a fresh process, not importing the project)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    out = subprocess.run([sys.executable, "-c", _TWICE, str(built_fmus[name])], cwd=tmp_path,
+                         env=env, capture_output=True, text=True, timeout=180, check=False)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().splitlines()[-1] == "ok"

@@ -130,3 +130,12 @@ def test_a_bad_fmu_is_one_line_exit_2_and_nothing_written(tmp_path, capsys, case
     assert err.startswith(f"msds: error: case.toml: units.controller.fmu: {fmu.name} ")
     assert message in err
     assert not out.exists()
+
+
+def test_masters_prints_both_couplings(tmp_path, capsys):
+    path = _scenario(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.1"),
+                                ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')])
+    assert main(["masters", str(path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[1] for line in lines[1:]] == ["gauss-seidel", "jacobi"]
+    assert all("stable" in line for line in lines[1:])

@@ -18,6 +18,11 @@ def _disk1(result):
     return np.column_stack([s.channel("rotor.x_disk1"), s.channel("rotor.y_disk1")])
 
 
+#: The rotor applying the AMB forces as given (the coupling before interface laws).
+FORCE_COUPLED = {"rotor": {"fmu": "DualRotor", "role": "rotor",
+                           "parameters": {"amb_coupling": "force"}}}
+
+
 def _cosim(step_s, stop_s=0.25, coupling="gauss-seidel", **tables):
     sc = scenario_from(amb_models=["linear"], step_s=step_s, stop_time_s=stop_s,
                        coupling=coupling, **tables)
@@ -25,15 +30,14 @@ def _cosim(step_s, stop_s=0.25, coupling="gauss-seidel", **tables):
     return run_model(sc, "linear", "native", model, system)[0]
 
 
-@pytest.fixture(scope="module")
-def convergence(reference_loop):
+def _convergence(reference_loop, **tables):
     """Co-simulation (linear AMB law, Gauss-Seidel) against the monolithic run, same h."""
     errors = {}
     for h in (1e-4, 5e-5, 2.5e-5):
         mono = run_conventional_monolithic(
             reference_loop, 200.0, MonolithicSettings(step_s=h, stop_time_s=0.25),
             probe_nodes=(2,))
-        cosim = _cosim(h)
+        cosim = _cosim(h, **tables)
         x_ref = mono.node_history(2)
         x = _disk1(cosim)
         assert_allclose(cosim.series.t_s, mono.t_s, rtol=0, atol=1e-12)
@@ -41,33 +45,61 @@ def convergence(reference_loop):
     return errors
 
 
-def test_cosimulation_converges_to_the_monolithic_solution(convergence):
-    """The coupling error (explicit k_s x over a step) is first order in h.
+def test_force_coupled_cosimulation_converges_to_the_monolithic_solution(reference_loop):
+    """With the AMB force held over a step (``amb_coupling = "force"``) the coupling
+    error (explicit k_s x) is first order in h.
 
     The monolithic reference couples the AMBs' k_s x implicitly and holds the PID
     current, the co-simulation holds the whole AMB force over a step; the difference
     must halve with h (ratio 2 +- 25 %) and is stated at the default h = 1e-4 s.
     """
-    e = convergence
-    print(f"\nco-simulation vs monolithic, disk 1, 0-0.25 s: {e}")
+    e = _convergence(reference_loop, units=FORCE_COUPLED)
+    print(f"\nforce-coupled co-simulation vs monolithic, disk 1, 0-0.25 s: {e}")
     assert e[1e-4] < 0.05
     assert_allclose(e[1e-4] / e[5e-5], 2.0, rtol=0.25)
     assert_allclose(e[5e-5] / e[2.5e-5], 2.0, rtol=0.25)
 
 
-def test_jacobi_destabilises_the_loop_gauss_seidel_does_not():
-    """Jacobi feeds every unit the outputs of t_k: the memoryless AMBs then act a full
-    step late and the controller sees x one step later, two extra steps of delay on a
-    loop whose high FE modes are already marginal (one-step spectral radius 0.9997 at
-    h = 1e-4 s). What we find: the Jacobi run at the default step grows until the
-    control current saturates, the Gauss-Seidel run stays stable.
+def test_interface_law_cosimulation_is_the_monolithic_solution(reference_loop):
+    """With the interface laws (the default system) the rotor applies the AMB stiffness
+    at its end-of-step position, as the monolithic run does: no coupling error is left
+    (the linear law's tangent is exact), at every h."""
+    e = _convergence(reference_loop)
+    print(f"\ninterface-law co-simulation vs monolithic, disk 1, 0-0.25 s: {e}")
+    assert max(e.values()) < 1e-9
+
+
+def test_jacobi_destabilises_the_force_coupled_loop_gauss_seidel_does_not():
+    """Jacobi feeds every unit the outputs of t_k: with the AMB force held (``force``
+    coupling) the memoryless AMBs then act a full step late and the controller sees x
+    one step later, two extra steps of delay on a loop whose high FE modes are already
+    marginal (one-step spectral radius 0.9997 at h = 1e-4 s). What we find: the Jacobi
+    run at the default step grows until the control current saturates, the
+    Gauss-Seidel run stays stable.
     """
-    jacobi = _cosim(1e-4, stop_s=0.3, coupling="jacobi")
-    gauss_seidel = _cosim(1e-4, stop_s=0.3)
+    jacobi = _cosim(1e-4, stop_s=0.3, coupling="jacobi", units=FORCE_COUPLED)
+    gauss_seidel = _cosim(1e-4, stop_s=0.3, units=FORCE_COUPLED)
     assert jacobi.verdict.status == "current saturated"
     assert gauss_seidel.verdict.status == "stable"
     peak = np.abs(jacobi.series.channel("controller.i_y_amb1")).max()
     assert peak == pytest.approx(3.0, rel=1e-12)
+
+
+def test_jacobi_with_interface_laws_gives_the_gauss_seidel_answer():
+    """The default system (AMB and controller interface laws): Jacobi at h = 1e-4 s is
+    stable and, with the linear law, the rotor moves as under Gauss-Seidel up to
+    round-off. The controller's own outputs are Gauss-Seidel's one step late (under
+    Jacobi it sees x_k in the step that ends at t_k+1): the rotor evaluated its law."""
+    jacobi = _cosim(1e-4, stop_s=0.3, coupling="jacobi", load={"force_n": 200.0})
+    gauss_seidel = _cosim(1e-4, stop_s=0.3, load={"force_n": 200.0})
+    assert jacobi.verdict.status == gauss_seidel.verdict.status == "stable"
+    for name in gauss_seidel.series.names:
+        gs, jac = gauss_seidel.series.channel(name), jacobi.series.channel(name)
+        scale = max(float(np.ptp(gs)), 1e-300)
+        if name.startswith("rotor."):
+            assert np.max(np.abs(jac - gs)) / scale < 1e-9, name
+        elif name.startswith("controller."):
+            assert np.max(np.abs(jac[1:] - gs[:-1])) / scale < 1e-9, name
 
 
 def test_output_sampling_is_independent_of_the_step():
@@ -112,7 +144,7 @@ def test_connection_to_a_missing_variable_lists_what_the_unit_has(tmp_path):
     system = tmp_path / "sys.toml"
     from scenarios.cosim.system_description import DEFAULT_SYSTEM_FILE
 
-    text = DEFAULT_SYSTEM_FILE.read_text().replace('to = ["amb1.i_x"]', 'to = ["amb1.i_q"]')
+    text = DEFAULT_SYSTEM_FILE.read_text().replace('to = ["amb1.i_x", ', 'to = ["amb1.i_q", ')
     system.write_text(text)
     sc = scenario_from(system=str(system), stop_time_s=0.001)
     model, system_desc = prepare(sc)

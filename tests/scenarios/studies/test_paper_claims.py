@@ -60,14 +60,16 @@ def test_a_larger_kp_increases_the_combination_components(points):
     """Fig. 16a: Kp 20 -> 40 at 200 N: 2f_i, f_o+f_i and 2f_o grow; at Kp 20 the f_o-f_i
     component is the largest one, as the paper notes.
 
-    What we find beyond the paper: at Kp = 60 the loaded rotor touches down (our stable
-    Kp range at 200 N ends below 60).
+    What we find beyond the paper: at Kp = 60 the loaded rotor is not stable (our stable
+    Kp range at 200 N ends below 60): the AMB 1 current saturates at 0.21 s and stays at
+    its limit with the journal at up to 0.5 mm. (With the AMB force held over a step,
+    the coupling before issue 10, the same run touched down at 0.71 s.)
     """
     for label in ("2f_i", "f_o+f_i", "2f_o"):
         assert _ratio(points["load200"], label) > _ratio(points["kp20"], label)
     low = {c: _ratio(points["kp20"], c) for c in ("f_o-f_i", "f_o+f_i", "2f_i", "2f_o")}
     assert max(low, key=low.get) == "f_o-f_i"
-    assert points["kp60"]["verdict"]["status"] == "touchdown"
+    assert points["kp60"]["verdict"]["status"] == "current saturated"
 
 
 def _stable(load, model):
