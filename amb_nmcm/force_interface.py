@@ -61,6 +61,20 @@ class ForceLaw(Protocol):
         pairs +x, −x, +y, −y."""
         ...
 
+    def outputs_into(self, values: NDArray[np.float64], inputs: NDArray[np.intp],
+                     outputs: NDArray[np.intp], tangent_cache: NDArray[np.float64],
+                     tolerance_m: float = 0.0, tolerance_a: float = 0.0) -> None:
+        """Compiled hot path of a co-simulation unit, in place, no allocation.
+
+        Reads ``x, y, i_x, i_y = values[inputs]`` (4 indices) and writes 16 values to
+        ``values[outputs]``: :meth:`state` (10) and the affine law of
+        :func:`~amb_nmcm.force_law.local_affine_law` (6). The tangent is taken again
+        only when the point moved more than ``tolerance_m`` (m) or ``tolerance_a`` (A)
+        from where ``tangent_cache`` (``circuit_tangent.TANGENT_CACHE_SIZE`` values,
+        flag 0 = empty, updated in place) last took it (0, 0 = every call). Raises
+        :class:`~amb_nmcm.errors.OperatingPointError` like :meth:`state`."""
+        ...
+
     def tangent(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float
                 ) -> tuple[float, float, float, float]:
         """Diagonal of the law's Jacobian at one point: dfx/dx, dfy/dy (N/m), dfx/di_x,

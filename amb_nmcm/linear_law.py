@@ -26,13 +26,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from amb_nmcm.force_interface import BearingEvaluation
+from amb_nmcm.magnetic_circuit import operating_point_status
 from amb_nmcm.operating_point import check_operating_point, check_operating_points
 from amb_nmcm.parameters import MU_0, AMBParameters
 
-__all__ = ["LinearForceLaw", "linear_coefficients"]
+__all__ = ["LinearForceLaw", "linear_coefficients", "linear_outputs"]
 
 
 def linear_coefficients(params: AMBParameters) -> tuple[float, float]:
@@ -41,6 +43,26 @@ def linear_coefficients(params: AMBParameters) -> tuple[float, float]:
             * math.cos(params.pole_half_angle_rad))
     g0, ib = params.air_gap_m, params.bias_current_a
     return base * ib / g0**2, base * ib**2 / g0**3
+
+
+@njit(cache=True)
+def linear_outputs(values: NDArray[np.float64], inputs: NDArray[np.intp],
+                   outputs: NDArray[np.intp], ks: float, ki: float, ib: float, scale: float,
+                   gap: float) -> int:
+    """:meth:`LinearForceLaw.state` and its affine law written into ``values[outputs]``
+    (k_s N/m, k_i N/A, I_b A, B per A in T/A, g0 m); returns the operating-point
+    status (0 = admissible)."""
+    x, y, ix, iy = values[inputs[0]], values[inputs[1]], values[inputs[2]], values[inputs[3]]
+    status = operating_point_status(x, y, ix, iy, gap)
+    if status != 0:
+        return status
+    fx, fy = ks * x + ki * ix, ks * y + ki * iy
+    i0, i1, i2, i3 = max(ib + ix, 0.0), max(ib - ix, 0.0), max(ib + iy, 0.0), max(ib - iy, 0.0)
+    row = (fx, fy, i0, i1, i2, i3, scale * i0, scale * i1, scale * i2, scale * i3,
+           fx - ks * x - ki * ix, fy - ks * y - ki * iy, ks, ks, ki, ki)
+    for k in range(16):
+        values[outputs[k]] = row[k]
+    return 0
 
 
 class LinearForceLaw:
@@ -72,6 +94,20 @@ class LinearForceLaw:
         i0, i1, i2, i3 = max(ib + ix, 0.0), max(ib - ix, 0.0), max(ib + iy, 0.0), max(ib - iy, 0.0)
         return (ks * x + ki * ix, ks * y + ki * iy, i0, i1, i2, i3,
                 scale * i0, scale * i1, scale * i2, scale * i3)
+
+    def kernel_constants(self) -> tuple[float, float, float, float, float]:
+        """(k_s, k_i, I_b, flux density per coil current, g0): :func:`linear_outputs`'s."""
+        scale = MU_0 * self.parameters.turns_per_pole_pair / (2.0 * self._gap_m)
+        return (self.displacement_stiffness_n_m, self.current_stiffness_n_a,
+                self.parameters.bias_current_a, scale, self._gap_m)
+
+    def outputs_into(self, values: NDArray[np.float64], inputs: NDArray[np.intp],
+                     outputs: NDArray[np.intp], tangent_cache: NDArray[np.float64],
+                     tolerance_m: float = 0.0, tolerance_a: float = 0.0) -> None:
+        """Compiled :meth:`state` and the affine law, in place (see the protocol)."""
+        status = linear_outputs(values, inputs, outputs, *self.kernel_constants())
+        if status != 0:  # the message of the Python check
+            check_operating_point(*(values[k] for k in inputs), self._gap_m)
 
     def tangent(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float
                 ) -> tuple[float, float, float, float]:

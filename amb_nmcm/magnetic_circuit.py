@@ -84,9 +84,11 @@ __all__ = [
     "bearing_states_many",
     "circuit_constants",
     "iron_paths",
+    "operating_point_status",
     "pair_flux_state",
     "pole_angles_rad",
     "pole_pair_flux",
+    "pole_pair_gaps",
 ]
 
 #: Iteration cap of the pole-pair Newton solver (4 on average, at most 8 over
@@ -172,10 +174,20 @@ def circuit_constants(params: AMBParameters) -> NDArray[np.float64]:
 
 @njit(cache=True)
 def pole_pair_flux(mmf: float, gap_reluctance: float, c: NDArray[np.float64]) -> float:
+    """Gap flux of a pole pair (see :func:`pole_pair_flux_from`), started at the upper
+    end of its bracket."""
+    return pole_pair_flux_from(mmf, gap_reluctance, c, -1.0)
+
+
+@njit(cache=True)
+def pole_pair_flux_from(mmf: float, gap_reluctance: float, c: NDArray[np.float64],
+                        guess: float) -> float:
     """Gap flux Φ (Wb) of a pole pair for the MMF N·I (A) and R_g1 + R_g2 (1/H).
 
     Solves the MMF balance of the module docstring; returns the exact linear
-    solution when saturation is off (iron of infinite permeability).
+    solution when saturation is off (iron of infinite permeability). Newton starts at
+    ``guess`` if it lies in the bracket (a nearby solution, e.g. of a perturbed
+    point), else at the bracket's upper end.
 
     The bracket's upper end is the smaller of the iron-free flux
     ``mmf / gap_reluctance`` and the saturation bound: any iron part k alone
@@ -193,7 +205,7 @@ def pole_pair_flux(mmf: float, gap_reluctance: float, c: NDArray[np.float64]) ->
     hi = min(hi, c[_SAT_BOUND] * (mmf / coef) ** (1.0 / expo))
     ly, ay, lp, ap, lr, ar = c[_LY], c[_AY], c[_LP], c[_AP_FE], c[_LR], c[_AR]
     lo = 0.0
-    phi = hi
+    phi = guess if 0.0 < guess < hi else hi  # a nearby solution (warm start), else hi
     for _ in range(MAX_NEWTON_ITERATIONS):
         h_r, s_r = h_and_slope(phi / ar, inv_mu, coef, expo)
         f_gb = phi * gap_reluctance + lr * h_r
@@ -220,23 +232,37 @@ def pole_pair_flux(mmf: float, gap_reluctance: float, c: NDArray[np.float64]) ->
 
 
 @njit(cache=True)
+def pole_pair_gaps(k: int, x: float, y: float, c: NDArray[np.float64]
+                   ) -> tuple[float, float, float, float, float, float]:
+    """Pole axes and gaps of pair k at rotor position (x, y) m: cos θa, sin θa, cos θb,
+    sin θb and g = g0 − x cos θ − y sin θ (m) of both poles."""
+    ca, sa = c[_COS + 2 * k], c[_SIN + 2 * k]
+    cb, sb = c[_COS + 2 * k + 1], c[_SIN + 2 * k + 1]
+    return ca, sa, cb, sb, c[_G0] - x * ca - y * sa, c[_G0] - x * cb - y * sb
+
+
+@njit(cache=True)
 def _pair(k: int, current: float, x: float, y: float,
           c: NDArray[np.float64]) -> tuple[float, float, float]:
     """Force (N, N) of pole pair k on the rotor and its mean face flux density (T)."""
-    g0, area, edge, ext = c[_G0], c[_AREA], c[_EDGE], c[_EXTENT]
-    fringing = c[_FRINGE] != 0.0
-    ca, sa = c[_COS + 2 * k], c[_SIN + 2 * k]
-    cb, sb = c[_COS + 2 * k + 1], c[_SIN + 2 * k + 1]
-    ga = g0 - x * ca - y * sa
-    gb = g0 - x * cb - y * sb
+    fx, fy, b, _ = _pair_from(k, current, x, y, c, -1.0)
+    return fx, fy, b
+
+
+@njit(cache=True)
+def _pair_from(k: int, current: float, x: float, y: float, c: NDArray[np.float64],
+               guess: float) -> tuple[float, float, float, float]:
+    """:func:`_pair` with a warm start for the flux; also returns the gap flux (Wb)."""
+    area, edge, ext, fringing = c[_AREA], c[_EDGE], c[_EXTENT], c[_FRINGE] != 0.0
+    ca, sa, cb, sb, ga, gb = pole_pair_gaps(k, x, y, c)
     pa = gap_permeance(ga, area, edge, ext, fringing)
     pb = gap_permeance(gb, area, edge, ext, fringing)
-    phi = pole_pair_flux(c[_TURNS] * current, 1.0 / pa + 1.0 / pb, c)
+    phi = pole_pair_flux_from(c[_TURNS] * current, 1.0 / pa + 1.0 / pb, c, guess)
     mmf_a, mmf_b = phi / pa, phi / pb
     fa = -0.5 * mmf_a * mmf_a * gap_permeance_slope(ga, area, edge, ext, fringing)
     fb = -0.5 * mmf_b * mmf_b * gap_permeance_slope(gb, area, edge, ext, fringing)
     b_face = 0.5 * MU_0 * (mmf_a / ga + mmf_b / gb)
-    return fa * ca + fb * cb, fa * sa + fb * sb, b_face
+    return fa * ca + fb * cb, fa * sa + fb * sb, b_face, phi
 
 
 @njit(cache=True)
@@ -264,37 +290,14 @@ def bearing_forces(x: float, y: float, ix: float, iy: float,
 
 
 @njit(cache=True)
-def bearing_tangent(x: float, y: float, ix: float, iy: float, c: NDArray[np.float64],
-                    d: float, h: float) -> tuple[float, float, float, float]:
-    """dfx/dx, dfy/dy (N/m) and dfx/dix, dfy/diy (N/A) by central differences.
-
-    Steps ``d`` (m) and ``h`` (A). The current derivatives re-solve only the pairs
-    that carry that current (+-x pairs for i_x, +-y pairs for i_y).
-    """
-    bias = c[_BIAS]
-    i0, i1 = max(bias + ix, 0.0), max(bias - ix, 0.0)
-    i2, i3 = max(bias + iy, 0.0), max(bias - iy, 0.0)
-    fx_p = fy_p = fx_m = fy_m = 0.0
-    for k, cur in ((0, i0), (1, i1), (2, i2), (3, i3)):
-        fx_a, _, _ = _pair(k, cur, x + d, y, c)
-        fx_b, _, _ = _pair(k, cur, x - d, y, c)
-        _, fy_a, _ = _pair(k, cur, x, y + d, c)
-        _, fy_b, _ = _pair(k, cur, x, y - d, c)
-        fx_p += fx_a
-        fx_m += fx_b
-        fy_p += fy_a
-        fy_m += fy_b
-    kxx = (fx_p - fx_m) / (2.0 * d)
-    kyy = (fy_p - fy_m) / (2.0 * d)
-    fx_hp = _pair(0, max(bias + ix + h, 0.0), x, y, c)[0] \
-        + _pair(1, max(bias - ix - h, 0.0), x, y, c)[0]
-    fx_hm = _pair(0, max(bias + ix - h, 0.0), x, y, c)[0] \
-        + _pair(1, max(bias - ix + h, 0.0), x, y, c)[0]
-    fy_hp = _pair(2, max(bias + iy + h, 0.0), x, y, c)[1] \
-        + _pair(3, max(bias - iy - h, 0.0), x, y, c)[1]
-    fy_hm = _pair(2, max(bias + iy - h, 0.0), x, y, c)[1] \
-        + _pair(3, max(bias - iy + h, 0.0), x, y, c)[1]
-    return kxx, kyy, (fx_hp - fx_hm) / (2.0 * h), (fy_hp - fy_hm) / (2.0 * h)
+def operating_point_status(x: float, y: float, ix: float, iy: float, gap: float) -> int:
+    """0 if (x, y, ix, iy) is admissible, 1 if a value is not finite, 2 if the
+    eccentricity reaches the gap (the checks of ``check_operating_point``)."""
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(ix) and math.isfinite(iy)):
+        return 1
+    if math.hypot(x, y) >= gap:
+        return 2
+    return 0
 
 
 @njit(cache=True)

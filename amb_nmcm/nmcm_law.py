@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from amb_nmcm.circuit_tangent import bearing_outputs, bearing_tangent
 from amb_nmcm.force_interface import BearingEvaluation
 from amb_nmcm.magnetic_circuit import (
     STATE_SIZE,
@@ -17,7 +18,6 @@ from amb_nmcm.magnetic_circuit import (
     bearing_forces_many,
     bearing_state,
     bearing_states_many,
-    bearing_tangent,
     circuit_constants,
 )
 from amb_nmcm.operating_point import check_operating_point, check_operating_points
@@ -58,12 +58,21 @@ class NMCMForceLaw:
         x, y, ix, iy = check_operating_point(x_m, y_m, i_x_a, i_y_a, self._gap_m)
         return bearing_state(x, y, ix, iy, self._constants)
 
+    def outputs_into(self, values: NDArray[np.float64], inputs: NDArray[np.intp],
+                     outputs: NDArray[np.intp], tangent_cache: NDArray[np.float64],
+                     tolerance_m: float = 0.0, tolerance_a: float = 0.0) -> None:
+        """Compiled :meth:`state` and the affine law, in place (see the protocol)."""
+        status = bearing_outputs(values, inputs, outputs, self._constants, tangent_cache,
+                                 tolerance_m, tolerance_a)
+        if status != 0:  # the message of the Python check
+            check_operating_point(*(values[k] for k in inputs), self._gap_m)
+
     def tangent(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float
                 ) -> tuple[float, float, float, float]:
-        """dfx/dx, dfy/dy (N/m), dfx/di_x, dfy/di_y (N/A) at one point (central
-        differences: 5e-5 g0 in displacement, 1e-4 A in current, compiled)."""
+        """dfx/dx, dfy/dy (N/m), dfx/di_x, dfy/di_y (N/A) at one point (exact, by
+        implicit differentiation of the circuit: :mod:`amb_nmcm.circuit_tangent`)."""
         x, y, ix, iy = check_operating_point(x_m, y_m, i_x_a, i_y_a, self._gap_m)
-        return bearing_tangent(x, y, ix, iy, self._constants, 5e-5 * self._gap_m, 1e-4)
+        return bearing_tangent(x, y, ix, iy, self._constants)
 
     def forces_many(self, x_m: ArrayLike, y_m: ArrayLike, i_x_a: ArrayLike,
                     i_y_a: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

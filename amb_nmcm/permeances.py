@@ -67,6 +67,7 @@ __all__ = [
     "SlotWedge",
     "fringe_edge_length_m",
     "gap_permeance",
+    "gap_permeance_curvature",
     "gap_permeance_slope",
     "leakage_permeance",
     "pole_gap_permeance",
@@ -93,6 +94,18 @@ def gap_permeance_slope(g: float, area: float, edge_length: float, extent: float
     d = -MU_0 * area / (g * g)
     if fringing:
         d -= 2.0 * MU_0 * edge_length / math.pi * extent / (g * (g + extent))
+    return d
+
+
+@njit(cache=True)
+def gap_permeance_curvature(g: float, area: float, edge_length: float, extent: float,
+                            fringing: bool) -> float:
+    r"""d²P_g/dg² of one pole (H/m²), positive:
+    :math:`2\mu_0 A_p/g^3 + \frac{2\mu_0 L_e}{\pi}\frac{t(2g+t)}{g^2(g+t)^2}`."""
+    d = 2.0 * MU_0 * area / (g * g * g)
+    if fringing:
+        d += 2.0 * MU_0 * edge_length / math.pi * extent * (2.0 * g + extent) \
+            / (g * g * (g + extent) * (g + extent))
     return d
 
 

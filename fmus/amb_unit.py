@@ -20,14 +20,25 @@ import dataclasses
 import re
 import typing
 
+import numpy as np
+
+from amb_nmcm.circuit_tangent import TANGENT_CACHE_SIZE
 from amb_nmcm.errors import ParameterError
 from amb_nmcm.force_interface import ForceLaw
-from amb_nmcm.force_law import linearize, local_affine_law, make_force_law
+from amb_nmcm.force_law import linearize, make_force_law
 from amb_nmcm.parameters import AMBParameters, NMCMGeometry, SteelBHCurve
 from fmus.model_data.amb_section import load_amb
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
 
-__all__ = ["AMBUnit", "amb_parameter_values"]
+__all__ = ["TANGENT_TOLERANCE_A", "TANGENT_TOLERANCE_M", "AMBUnit", "amb_parameter_values"]
+
+#: Defaults of the tangent's refresh tolerances (see the parameters): 0 = the exact
+#: tangent at every step. A tolerance changes Jacobi results (the law's slope is then
+#: older than its point; on Fig. 10 the Jacobi run departs from Gauss-Seidel by 1.1e-3
+#: of the rotor's range at 2e-5 m and 0.1 A, by 3.3e-4 with the tangent at every step)
+#: for about 3 us per bearing and step, so it is opt-in.
+TANGENT_TOLERANCE_M = 0.0
+TANGENT_TOLERANCE_A = 0.0
 
 #: Unit of a parameter from the suffix of its field name (longest suffix first).
 _SUFFIX_UNITS = (("_a_m", "A/m"), ("_m2", "m2"), ("_rad", "rad"), ("_m", "m"), ("_a", "A"))
@@ -97,6 +108,14 @@ def _ports() -> tuple[Port, ...]:
         Port("k_i", "calculatedParameter", "N/A", "current stiffness at the centre", 0.0),
         Port("k_s", "calculatedParameter", "N/m",
              "displacement stiffness at the centre (> 0: negative stiffness)", 0.0),
+        parameter("tangent_tolerance_m", "m", "the affine law's tangent is taken again when "
+                  "the journal moved more than this from where it was last taken (0: every "
+                  "step)",
+                  TANGENT_TOLERANCE_M),
+        parameter("tangent_tolerance_a", "A", "... or a control current moved more than "
+                  "this", TANGENT_TOLERANCE_A),
+        parameter("compiled", "1", "the compiled kernel (false: the Python reference path, "
+                  "the same numbers)", True, "Boolean"),
     ]
     ports += _record_ports(AMBParameters, load_amb())
     return tuple(ports)
@@ -131,6 +150,11 @@ class AMBUnit(CoSimUnit):
             vr(f"i_coil_{p}") for p in _PAIRS) + tuple(vr(f"b_{p}") for p in _PAIRS)
         self._vr_law = tuple(vr(n) for n in ("fx0", "fy0", "dfx_dx", "dfy_dy", "dfx_dix",
                                              "dfy_diy"))
+        self._in_idx = np.array(self._vr_in, dtype=np.intp)
+        self._out_idx = np.array(self._vr_out + self._vr_law, dtype=np.intp)
+        self._tangent = np.zeros(TANGENT_CACHE_SIZE)
+        self._compiled = True
+        self._tolerance_m = self._tolerance_a = 0.0
         self.law: ForceLaw | None = None
 
     def amb_parameters(self) -> AMBParameters:
@@ -156,6 +180,10 @@ class AMBUnit(CoSimUnit):
     def initialise(self, start_time_s: float, resources_dir: str | None) -> None:
         """Build the force law; k_i, k_s at the centre; outputs from the present inputs."""
         self.law = make_force_law(self.amb_parameters())
+        self._compiled = bool(self.get("compiled"))
+        self._tolerance_m = self.real_parameter("tangent_tolerance_m", 0.0)
+        self._tolerance_a = self.real_parameter("tangent_tolerance_a", 0.0)
+        self._tangent[:] = 0.0
         k_i, k_s = linearize(self.law)
         self.set("k_i", k_i)
         self.set("k_s", k_s)
@@ -163,12 +191,24 @@ class AMBUnit(CoSimUnit):
 
     def _evaluate(self) -> None:
         assert self.law is not None
+        if self._compiled:
+            self.law.outputs_into(self.real, self._in_idx, self._out_idx, self._tangent,
+                                  self._tolerance_m, self._tolerance_a)
+            return
+        # the reference path: the same physics through the Python-level law calls
         real = self.real
         x, y, ix, iy = (float(real[k]) for k in self._vr_in)
         state = self.law.state(x, y, ix, iy)
         for k, value in zip(self._vr_out, state, strict=True):
             real[k] = value
-        affine = local_affine_law(self.law, x, y, ix, iy, state[0], state[1])
+        t = self._tangent
+        if (t[8] == 0.0 or abs(x - t[0]) > self._tolerance_m or abs(y - t[1]) > self._tolerance_m
+                or abs(ix - t[2]) > self._tolerance_a or abs(iy - t[3]) > self._tolerance_a):
+            t[4:8] = self.law.tangent(x, y, ix, iy)
+            t[0:4], t[8] = (x, y, ix, iy), 1.0
+        kxx, kyy, kix, kiy = (float(v) for v in t[4:8])
+        affine = (state[0] - kxx * x - kix * ix, state[1] - kyy * y - kiy * iy, kxx, kyy, kix,
+                  kiy)
         for k, value in zip(self._vr_law, affine, strict=True):
             real[k] = value
 

@@ -33,11 +33,13 @@ from pathlib import Path
 
 from fmus.example_fmus import build_operation_signals, build_pid_board
 from fmus.fmu_binary import FMUBinaryError, compile_shim, install_binaries, runtime_record
+from fmus.fmu_bootstrap import DIGEST_FILE
 from fmus.gcc import CompileError
+from fmus.kernel_cache import warm_kernel_caches
 from fmus.model_description import package_version
 
 __all__ = ["EXAMPLE_FMU", "FMU_SCRIPTS", "SIGNALS_FMU", "FMUBuildError", "build_fmus",
-           "default_dest", "fmu_paths", "source_digest"]
+           "build_script_fmus", "default_dest", "fmu_paths", "source_digest"]
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 #: Model identifier (= FMU file stem) -> FMU script in ``fmus/``.
@@ -51,13 +53,6 @@ _PACKAGES = ("rotor_fe", "amb_nmcm", "controller", "fmus")
 _MANIFEST = "manifest.json"
 #: Run before the shipped packages by every FMU script, as top-level ``msds_fmu_bootstrap``.
 _BOOTSTRAP, _BOOTSTRAP_MODULE = "fmu_bootstrap.py", "msds_fmu_bootstrap"
-#: The C source of every FMU's binary (:mod:`fmus.fmu_binary`).
-_SHIM = "shim/msds_fmi2_shim.c"
-#: Build tools and the C FMUs' sources (in ``fmus/``): in the digest too.
-_TOOLS = ("fmu_binary.py", "gcc.py", "example_fmus.py", "examples/pid_board/pid_board.c",
-          "examples/pid_board/modelDescription.xml",
-          "examples/operation_signals/operation_signals.c",
-          "examples/operation_signals/modelDescription.xml")
 #: The example vendor controller (C, :mod:`fmus.example_fmus`), built next to the units.
 EXAMPLE_FMU = "PIDBoard.fmu"
 #: The operation-signal generator (C, :mod:`fmus.example_fmus`) of an exported SSP.
@@ -124,7 +119,7 @@ def _imported_modules(path: Path, module: str) -> set[str]:
     return names
 
 
-def _runtime_files(root: Path, script: str) -> list[Path]:
+def _runtime_files(root: Path, script: Path) -> list[Path]:
     """The files one FMU needs, relative to ``root`` (the repository), sorted.
 
     The import closure of the FMU script over the project packages (every module an
@@ -134,7 +129,7 @@ def _runtime_files(root: Path, script: str) -> list[Path]:
     for package in _PACKAGES:
         if not (root / package / "__init__.py").is_file():
             raise FMUBuildError(f"package {package}/ not found under {root}")
-    pending = sorted(_imported_modules(root / "fmus" / script, Path(script).stem))
+    pending = sorted(_imported_modules(script, script.stem))
     seen: set[str] = set()
     files: set[Path] = set()
     while pending:
@@ -154,12 +149,16 @@ def _runtime_files(root: Path, script: str) -> list[Path]:
 
 
 def _sources(root: Path) -> list[tuple[str, Path]]:
-    """(relative path, file) of everything the FMUs are built from, under ``root``."""
-    shipped = sorted({rel for script in FMU_SCRIPTS.values()
-                      for rel in _runtime_files(root, script)})
-    files = [(rel.as_posix(), root / rel) for rel in shipped]
-    scripts = [*FMU_SCRIPTS.values(), _BOOTSTRAP, _SHIM, *_TOOLS]
-    return sorted(files + [(f"fmus/{s}", root / "fmus" / s) for s in scripts])
+    """(relative path, file) of everything the FMUs may be built from, under ``root``:
+    every file of the project packages (a superset of what the FMUs ship, cheap to
+    list: the import closure is parsed only when building), the scripts and tools."""
+    files = []
+    for package in _PACKAGES:
+        for path in (root / package).rglob("*"):
+            rel = path.relative_to(root)
+            if path.is_file() and "__pycache__" not in rel.parts and path.suffix != ".pyc":
+                files.append((rel.as_posix(), path))
+    return sorted(files)
 
 
 def _digest(sources: list[tuple[str, Path]]) -> str:
@@ -178,8 +177,9 @@ def _digest(sources: list[tuple[str, Path]]) -> str:
 def source_digest(root: Path | None = None) -> str:
     """SHA-256 (hex) of what the FMUs are built from.
 
-    Covers the relative path and content of each file staged into the FMUs and of
-    the FMU scripts, the pythonfmu version and the project version.
+    Covers the relative path and content of every file of the project packages (the
+    FMU scripts, the shim and the example FMUs among them), the pythonfmu version, the
+    project version and the Python runtime record.
 
     Parameters
     ----------
@@ -197,27 +197,35 @@ def _read_manifest(dest: Path) -> dict[str, object]:
     return manifest if isinstance(manifest, dict) else {}
 
 
-def _stage(root: Path, stage: Path) -> tuple[dict[str, list[Path]], dict[str, Path], str]:
+def _stage(root: Path, scripts: dict[str, Path], stage: Path
+           ) -> tuple[dict[str, list[Path]], dict[str, Path], str]:
     """Stage each FMU's run-time files into ``stage/<model>/project``, its script beside.
 
-    Returns, by model identifier, the project folders (pythonfmu's project files) and
-    the staged script, and the digest of the staged copies (what the FMUs will hold).
+    ``scripts``: model identifier -> FMU script. Returns, by model identifier, the
+    project folders (pythonfmu's project files) and the staged script, and the digest
+    of the staged copies (what the FMUs will hold).
     """
     staged: dict[str, Path] = {}
     projects: dict[str, list[Path]] = {}
     script_paths: dict[str, Path] = {}
-    for name, script in FMU_SCRIPTS.items():
-        project, scripts = stage / name / "project", stage / name / "scripts"
+    for name, script in scripts.items():
+        project, folder = stage / name / "project", stage / name / "scripts"
+        own = hashlib.sha256()  # this FMU's packages: the key of their stable copy
         for rel in _runtime_files(root, script):
             (project / rel).parent.mkdir(parents=True, exist_ok=True)
             staged[rel.as_posix()] = Path(shutil.copy2(root / rel, project / rel))
-        scripts.mkdir(parents=True)
+            data = (project / rel).read_bytes()
+            own.update(f"{rel.as_posix()}\0{len(data)}\0".encode())
+            own.update(data)
+        folder.mkdir(parents=True)
         # the bootstrap module goes to the resources root (and next to the script, where
         # pythonfmu's builder imports it first), as a top-level module
-        for folder in (project, scripts):
-            shutil.copy2(root / "fmus" / _BOOTSTRAP, folder / f"{_BOOTSTRAP_MODULE}.py")
-        script_paths[name] = Path(shutil.copy2(root / "fmus" / script, scripts / script))
-        staged[f"fmus/{script}"] = script_paths[name]
+        for where in (project, folder):
+            shutil.copy2(root / "fmus" / _BOOTSTRAP, where / f"{_BOOTSTRAP_MODULE}.py")
+        own.update((root / "fmus" / _BOOTSTRAP).read_bytes())
+        (project / DIGEST_FILE).write_text(own.hexdigest() + "\n", encoding="ascii")
+        script_paths[name] = Path(shutil.copy2(script, folder / script.name))
+        staged[f"fmus/{script.name}"] = script_paths[name]
         projects[name] = sorted(project.iterdir())
     for rel, path in _sources(root):  # the bootstrap, the shim, the tools
         staged.setdefault(rel, path)
@@ -251,17 +259,16 @@ def _restored_import_state(script_modules: list[str]) -> Iterator[None]:
         importlib.invalidate_caches()
 
 
-def _build_all(root: Path, dest: Path) -> tuple[dict[str, Path], str]:
-    """Build the three FMUs into ``dest``; their paths and the digest of their sources."""
+def _build_scripts(root: Path, scripts: dict[str, Path], dest: Path) -> str:
+    """Build one FMU per script into ``dest`` (``<model>.fmu``); the sources' digest."""
     from pythonfmu.builder import FmuBuilder
 
     _import_units()
-    paths = fmu_paths(dest)
     dest.mkdir(parents=True, exist_ok=True)
-    script_modules = [Path(s).stem for s in FMU_SCRIPTS.values()] + [_BOOTSTRAP_MODULE]
+    script_modules = [s.stem for s in scripts.values()] + [_BOOTSTRAP_MODULE]
     with tempfile.TemporaryDirectory(prefix="msds_fmus_") as tmp, \
             _restored_import_state(script_modules):
-        projects, scripts, digest = _stage(root, Path(tmp) / "stage")
+        projects, staged, digest = _stage(root, scripts, Path(tmp) / "stage")
         out = Path(tmp) / "out"
         out.mkdir()
         try:
@@ -270,7 +277,7 @@ def _build_all(root: Path, dest: Path) -> tuple[dict[str, Path], str]:
             raise FMUBuildError(str(exc)) from None
         record = runtime_record()
         built = {}
-        for name, script in scripts.items():
+        for name, script in staged.items():
             fmu = Path(FmuBuilder.build_FMU(script, dest=out, project_files=projects[name]))
             if fmu.name != f"{name}.fmu":
                 raise FMUBuildError(f"{script.name} built {fmu.name}, expected {name}.fmu")
@@ -281,13 +288,55 @@ def _build_all(root: Path, dest: Path) -> tuple[dict[str, Path], str]:
             # builders never see a partial FMU
             partial = dest / f".{name}.{os.getpid()}.{uuid.uuid4().hex}.part"
             shutil.copyfile(fmu, partial)
-            os.replace(partial, paths[name])
+            os.replace(partial, dest / f"{name}.fmu")
+    return digest
+
+
+def _build_all(root: Path, dest: Path) -> tuple[dict[str, Path], str]:
+    """Build the three FMUs into ``dest``; their paths and the digest of their sources."""
+    digest = _build_scripts(root, {n: root / "fmus" / s for n, s in FMU_SCRIPTS.items()},
+                            dest)
+    paths = fmu_paths(dest)
     try:
         build_pid_board(dest)
         build_operation_signals(dest)
     except CompileError as exc:
         raise FMUBuildError(str(exc)) from None
+    try:
+        warm_kernel_caches(paths)
+    except RuntimeError as exc:
+        raise FMUBuildError(str(exc)) from None
     return paths, digest
+
+
+def build_script_fmus(scripts: dict[str, Path], dest: Path) -> dict[str, Path]:
+    """Build FMUs from FMU scripts of one's own, exactly as the units' FMUs are built.
+
+    For FMUs that wrap a project unit differently (the benchmarks' idle units, which
+    measure the FMI boundary alone): each script imports :mod:`fmus.slave` and the
+    unit modules it wraps and defines one :class:`fmus.slave.UnitSlave` subclass named
+    as its model identifier; it begins like ``fmus/fmu_amb.py`` (the bootstrap). Always
+    builds; the kernels are compiled into the cache (the variants of
+    :data:`fmus.kernel_cache.VARIANTS` do not apply: one default run each).
+
+    Parameters
+    ----------
+    scripts : dict of str to Path
+        Model identifier (the class name) -> FMU script (any folder).
+    dest : Path
+        Output folder; the FMUs are ``dest/<model>.fmu``.
+    """
+    if not FMU_SCRIPTS.keys().isdisjoint(scripts):
+        raise FMUBuildError(f"build_script_fmus: the model identifiers {sorted(scripts)} "
+                            f"must differ from the units' {sorted(FMU_SCRIPTS)}")
+    dest = Path(dest)
+    _build_scripts(REPO_ROOT, {n: Path(p).resolve() for n, p in scripts.items()}, dest)
+    paths = {name: dest / f"{name}.fmu" for name in scripts}
+    try:
+        warm_kernel_caches(paths)
+    except RuntimeError as exc:
+        raise FMUBuildError(str(exc)) from None
+    return paths
 
 
 def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]:

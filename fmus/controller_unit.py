@@ -19,6 +19,7 @@ import numpy as np
 
 from controller.parameters import PIDParameters
 from controller.pid import PIDCoefficients, PIDState, next_sample_law, pid_update
+from controller.pid_kernel import coefficient_vector, pid_sample, pid_samples, state_matrix
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
 
 __all__ = ["AXES", "ControllerUnit"]
@@ -54,6 +55,8 @@ def _ports() -> tuple[Port, ...]:
     ports += [parameter(name, unit, text, getattr(_DEFAULT, field))
               for name, field, unit, text in _GAINS]
     ports.append(parameter("sample_time", "s", "controller sample period T_s", 1.0e-4))
+    ports.append(parameter("compiled", "1", "the compiled kernel (false: the Python reference "
+                           "path, the same numbers)", True, "Boolean"))
     return tuple(ports)
 
 
@@ -80,6 +83,10 @@ class ControllerUnit(CoSimUnit):
         self.coefficients: PIDCoefficients | None = None
         self._t0 = 0.0
         self._samples = 0
+        self._compiled = True
+        self._counter = np.zeros(1, dtype=np.int64)
+        self._c = np.zeros(7)
+        self._matrix = state_matrix(self.state)
 
     def pid_parameters(self) -> PIDParameters:
         """The PID parameters set on the unit."""
@@ -94,6 +101,9 @@ class ControllerUnit(CoSimUnit):
         ts = self.real_parameter("sample_time", 0.0, exclusive=True)
         self.coefficients = PIDCoefficients.from_parameters(self.pid_parameters(), ts)
         self.state = PIDState.zeros(len(AXES))
+        self._compiled = bool(self.get("compiled"))
+        self._c = coefficient_vector(self.coefficients)
+        self._matrix = state_matrix(self.state)
         self._t0 = float(start_time_s)
         self._samples = 0
         self._one_sample_per_step = True  # until the first step tells h
@@ -101,7 +111,12 @@ class ControllerUnit(CoSimUnit):
         self._sample()
 
     def _sample(self) -> None:
-        assert self.coefficients is not None
+        if self._compiled:
+            pid_sample(self.real, self._in, self._out, self._out_sampled, self._out_bias,
+                       self._out_gain, self._c, self._matrix, self._one_sample_per_step)
+            self._samples += 1
+            return
+        assert self.coefficients is not None  # the reference path
         np.take(self.real, self._in, out=self._x)
         np.multiply(self._x, -self.coefficients.sensor_gain_v_m, out=self._error)
         pid_update(self.coefficients, self.state, self._error, self._current)
@@ -113,9 +128,11 @@ class ControllerUnit(CoSimUnit):
     def _publish_law(self) -> None:
         """The next sample's affine law, or the held current if no sample is due next step."""
         if self._one_sample_per_step:
-            next_sample_law(self.coefficients, self.state, self._bias, self._gain)
+            m = self._matrix
+            state = PIDState(m[0], m[1], m[2], bool(m[3, 0])) if self._compiled else self.state
+            next_sample_law(self.coefficients, state, self._bias, self._gain)
         else:
-            self._bias[:] = self._current
+            np.take(self.real, self._out, out=self._bias)
             self._gain[:] = 0.0
         self.real[self._out_bias] = self._bias
         self.real[self._out_gain] = self._gain
@@ -125,6 +142,18 @@ class ControllerUnit(CoSimUnit):
         if self.coefficients is None:
             raise RuntimeError("Controller: do_step before initialise")
         ts = self.coefficients.sample_time_s
+        if self._compiled:
+            self._counter[0] = self._samples
+            one = pid_samples(self.real, self._in, self._out, self._out_sampled,
+                              self._out_bias, self._out_gain, self._c, self._matrix,
+                              self._counter, self._t0, ts, time_s, step_s)
+            taken = int(self._counter[0]) != self._samples
+            self._samples = int(self._counter[0])
+            if one != self._one_sample_per_step:
+                self._one_sample_per_step = one
+                if not taken:
+                    self._publish_law()
+            return
         one = math.isclose(step_s, ts, rel_tol=1e-9)
         if one != self._one_sample_per_step:
             self._one_sample_per_step = one

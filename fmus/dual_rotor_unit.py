@@ -30,6 +30,7 @@ from fmus.interface_coupling import InterfaceCoupling, coupling_ports
 from fmus.model_data.records import reference_model_file
 from fmus.model_data.rotor_section import load_rotor
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
+from fmus.rotor_unit_kernel import NON_FINITE_SPEED, rotor_unit_step
 from rotor_fe.assembly import RotorSystem, assemble
 from rotor_fe.newmark import DEFAULT_BETA, DEFAULT_GAMMA
 from rotor_fe.parameters import RotorModel, Unbalance
@@ -103,6 +104,8 @@ def _ports() -> tuple[Port, ...]:
         parameter("amb_coupling", "1", "AMB coupling: force (the fx/fy inputs as given) or "
                   "jacobian (the AMB and controller laws at the rotor's state)", "force",
                   "String"),
+        parameter("compiled", "1", "the compiled kernels (false: the Python reference "
+                  "path, the same numbers)", True, "Boolean"),
     ]
     return tuple(ports)
 
@@ -135,6 +138,7 @@ class DualRotorUnit(CoSimUnit):
         self._step_s = math.nan
         self.coupling = InterfaceCoupling(self)
         self._jacobian = False
+        self._compiled = True
 
     def _model(self, resources_dir: str | None) -> RotorModel:
         path = str(self.get("model_file")) or reference_model_file(resources_dir)
@@ -172,9 +176,13 @@ class DualRotorUnit(CoSimUnit):
             raise UnitParameterError(f"DualRotor: parameter amb_coupling must be 'force' or "
                                      f"'jacobian', got {coupling!r}")
         self._jacobian = coupling == "jacobian"
+        self._compiled = bool(self.get("compiled"))
+        self.coupling.compiled = self._compiled
         self._nodes = probe_nodes(rotor)
         self._load = np.zeros(self.system.n_dof)
         self._load_dofs = self.system.translation_dofs(rotor.disk(f"disk{disk}").node)
+        self._load_dof_array = np.array(self._load_dofs, dtype=np.intp)
+        self._load_values = np.zeros(2)
         direction = self.real_parameter("load_direction")
         self._load_cos, self._load_sin = math.cos(direction), math.sin(direction)
         self.real[self._out] = 0.0
@@ -193,7 +201,28 @@ class DualRotorUnit(CoSimUnit):
             beta=float(self.real[self.value_reference("newmark_beta")]),
             speed_tolerance_rad_s=float(self.real[self.value_reference("speed_tolerance")]),
             amb_stiffness_n_m=self.coupling.take_nominal_stiffness() if self._jacobian else None,
+            compiled=self._compiled,
         )
+        if self._compiled:
+            self._kernel_args = self._prepare_kernel()
+
+    def _prepare_kernel(self) -> tuple:
+        """The argument tuple of :func:`fmus.rotor_unit_kernel.rotor_unit_step` (all
+        arrays, views into the unit's and the stepper's state)."""
+        stepper, coupling = self.stepper, self.coupling
+        assert stepper is not None
+        a = stepper.kernel_arrays()
+        self._counters = np.array([stepper.step_count], dtype=np.int64)
+        scalars = np.array([self._vr_wi, self._vr_wo, self._vr_load, *self._vr_angles],
+                           dtype=np.intp)
+        return (self.real, scalars, self._in_forces, self._out, self._jacobian,
+                coupling._current_idx, coupling._force_idx, coupling._limit,
+                coupling.nominal_stiffness_n_m, a["x"], a["mats"], a["piv"], a["op_state"],
+                a["f"], a["work"], self._counters, stepper.step_s, self._substeps,
+                a["inner"], a["outer"], *a["unbalances"], a["amb_dofs"],
+                self._load_dof_array, np.array([self._load_cos, self._load_sin]),
+                a["out_dofs"], a["output"], self._forces, np.zeros(len(self._forces)),
+                np.zeros(len(self._forces)), self._load_values)
 
     def do_step(self, time_s: float, step_s: float) -> None:
         """Advance the rotor over one communication step with the inputs held."""
@@ -206,15 +235,23 @@ class DualRotorUnit(CoSimUnit):
             raise UnitParameterError(
                 f"DualRotor: communication step changed from {self._step_s!r} to {step_s!r} s; "
                 "this unit needs a fixed step")
+        if self._compiled:
+            self._step_compiled()
+            return
         real = self.real
         np.take(real, self._in_forces, out=self._forces)
         wi, wo = float(real[self._vr_wi]), float(real[self._vr_wo])
         load = float(real[self._vr_load])
         external = None
         if load != 0.0:
-            self._load[self._load_dofs[0]] = load * self._load_cos
-            self._load[self._load_dofs[1]] = load * self._load_sin
-            external = self._load
+            if self._compiled:  # only the two loaded DOFs
+                self._load_values[0] = load * self._load_cos
+                self._load_values[1] = load * self._load_sin
+                external = (self._load_dof_array, self._load_values)
+            else:
+                self._load[self._load_dofs[0]] = load * self._load_cos
+                self._load[self._load_dofs[1]] = load * self._load_sin
+                external = self._load
         stepper = self.stepper
         if self._jacobian:
             currents = self.coupling.currents(stepper.amb_displacements)
@@ -223,5 +260,13 @@ class DualRotorUnit(CoSimUnit):
                 self.coupling.forces(stepper.amb_displacements, currents, self._forces)
             out = stepper.advance(self._forces, wi, wo, external)
         real[self._out] = out
-        real[self._vr_angles[0]] = stepper.inner.angle_rad
-        real[self._vr_angles[1]] = stepper.outer.angle_rad
+        real[self._vr_angles[0]], real[self._vr_angles[1]] = stepper.angles_rad
+
+    def _step_compiled(self) -> None:
+        """:meth:`do_step` through :func:`fmus.rotor_unit_kernel.rotor_unit_step`."""
+        status = rotor_unit_step(*self._kernel_args)
+        if status == NON_FINITE_SPEED:
+            raise ValueError(f"speeds must be finite, got omega_inner="
+                             f"{float(self.real[self._vr_wi])!r}, omega_outer="
+                             f"{float(self.real[self._vr_wo])!r}")
+        self.stepper.integrator.step_count = int(self._counters[0])

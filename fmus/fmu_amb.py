@@ -14,7 +14,7 @@ ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))  # see fmus/fmu_bootstra
 
 import msds_fmu_bootstrap  # noqa: E402  (fmus/fmu_bootstrap.py, at the resources root)
 
-msds_fmu_bootstrap.prepare_packages(os.path.dirname(os.path.abspath(__file__)))
+msds_fmu_bootstrap.prepare_packages(os.path.dirname(os.path.abspath(__file__)), __name__)
 
 from fmus import slave  # noqa: E402
 from fmus.amb_unit import AMBUnit  # noqa: E402

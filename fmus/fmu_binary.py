@@ -96,7 +96,7 @@ def compile_shim(out: Path) -> Path:
     try:
         return compile_shared_library(
             SHIM_SOURCE, out, ("-O2", "-std=gnu11", "-Wall", "-fvisibility=hidden"),
-            include=(include,), libraries=("-ldl", "-lpthread"))
+            include=(include,), libraries=("-ldl", "-lpthread", "-lm"))
     except CompileError as exc:
         raise FMUBinaryError(str(exc)) from None
 

@@ -19,11 +19,20 @@ dict). It has to be in the script itself, so it is not a function here.
 from __future__ import annotations
 
 import os
+import shutil
 import sys
+import tempfile
 import threading
 
-__all__ = ["SHIPPED_PACKAGES", "forget_deleted_packages", "prepare_packages",
-           "report_error_status", "share_packages", "take_error_status"]
+__all__ = ["DIGEST_FILE", "SHIPPED_PACKAGES", "forget_deleted_packages", "prepare_packages",
+           "report_error_status", "share_packages", "stable_packages", "take_error_status"]
+
+#: File at the resources root naming the content of the FMU's packages (written by the
+#: build): the key of their stable copy.
+DIGEST_FILE = "msds_packages.sha256"
+#: Script module -> the stable folder its first execution chose (pythonfmu executes a
+#: script again in its old globals, whose ``__file__`` may name a deleted folder).
+_STABLE: dict[str, str] = {}
 
 #: Top-level packages the FMUs ship in their ``resources`` folder (each FMU a part).
 SHIPPED_PACKAGES = ("pythonfmu", "fmus", "rotor_fe", "amb_nmcm", "controller")
@@ -49,13 +58,71 @@ def take_error_status() -> int:
     return status
 
 
-def prepare_packages(resources: str) -> None:
+def prepare_packages(resources: str, script: str = "") -> None:
     """Make the shipped packages of the FMU whose ``resources`` folder is given importable.
 
-    :func:`forget_deleted_packages`, then :func:`share_packages`.
+    Puts their stable copy (:func:`stable_packages`) first on ``sys.path``, then
+    :func:`forget_deleted_packages` and :func:`share_packages`. ``script`` names the
+    calling FMU script (its module name) so that a later execution of it reuses the
+    folder the first one chose.
     """
+    folder = _STABLE.get(script) or stable_packages(resources)
+    if script:
+        _STABLE[script] = folder
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
     forget_deleted_packages()
-    share_packages(resources)
+    share_packages(folder)
+
+
+def _cache_roots() -> list[str]:
+    """Where stable package copies may live, in order of preference."""
+    roots = []
+    if os.environ.get("MSDS_FMU_CACHE"):
+        roots.append(os.environ["MSDS_FMU_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    roots.append(os.path.join(base, "msds-cosim", "fmu-packages"))
+    roots.append(os.path.join(tempfile.gettempdir(), f"msds-cosim-{os.getuid()}",
+                              "fmu-packages"))
+    return roots
+
+
+def stable_packages(resources: str) -> str:
+    """A folder holding this FMU's packages that outlives the FMU's extracted copy.
+
+    The packages are copied once per content (the build's :data:`DIGEST_FILE`) to
+    ``$MSDS_FMU_CACHE``, ``$XDG_CACHE_HOME/msds-cosim/fmu-packages`` or
+    ``~/.cache/msds-cosim/fmu-packages`` (or a folder in the temporary directory): the
+    compiled kernels numba caches next to them then serve every later process and
+    every later extraction of the FMU, instead of compiling for seconds at each
+    instantiation. ``resources`` itself if there is no digest or no writable place.
+    """
+    try:
+        with open(os.path.join(resources, DIGEST_FILE), encoding="ascii") as fh:
+            digest = fh.read().strip()
+    except OSError:
+        return resources
+    packages = [p for p in SHIPPED_PACKAGES if os.path.isdir(os.path.join(resources, p))]
+    for root in _cache_roots():
+        target = os.path.join(root, digest)
+        if os.path.isfile(os.path.join(target, DIGEST_FILE)):
+            return target
+        partial = f"{target}.{os.getpid()}.part"
+        try:
+            os.makedirs(root, exist_ok=True)
+            shutil.rmtree(partial, ignore_errors=True)
+            for package in packages:
+                shutil.copytree(os.path.join(resources, package), os.path.join(partial, package),
+                                ignore=shutil.ignore_patterns("__pycache__"))
+            shutil.copy2(os.path.join(resources, DIGEST_FILE), partial)
+            os.replace(partial, target)
+        except OSError:
+            shutil.rmtree(partial, ignore_errors=True)
+            if os.path.isfile(os.path.join(target, DIGEST_FILE)):  # another process won
+                return target
+            continue
+        return target
+    return resources
 
 
 def share_packages(resources: str) -> None:

@@ -35,10 +35,13 @@ FMU) leaves ``i_limit`` at 0: its current is then used as it is.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
+from numpy.typing import NDArray
 
 from fmus.ports import CoSimUnit, Port, input_
 
-__all__ = ["AMB_AXES", "InterfaceCoupling", "coupling_ports"]
+__all__ = ["AMB_AXES", "InterfaceCoupling", "affine_forces", "coupling_ports",
+           "predicted_currents"]
 
 #: AMB axes in the order of the rotor's AMB forces (and of the controller's axes).
 AMB_AXES = ("x_amb1", "y_amb1", "x_amb2", "y_amb2", "x_amb3", "y_amb3")
@@ -76,6 +79,33 @@ def coupling_ports() -> list[Port]:
     return ports
 
 
+@njit(cache=True)
+def predicted_currents(values: NDArray[np.float64], x_now: NDArray[np.float64],
+              idx: NDArray[np.intp], limit_vr: int, out: NDArray[np.float64]) -> None:
+    """:meth:`InterfaceCoupling.currents`, compiled, into ``out`` (A); ``idx`` rows:
+    the value references of the current, the sampled displacement, the bias, the gain."""
+    limit = values[limit_vr]
+    for k in range(out.size):
+        out[k] = values[idx[0, k]]
+        if limit > 0.0 and values[idx[1, k]] != x_now[k]:
+            predicted = values[idx[3, k]] * x_now[k]
+            predicted += values[idx[2, k]]
+            out[k] = min(max(predicted, -limit), limit)
+
+
+@njit(cache=True)
+def affine_forces(values: NDArray[np.float64], x_now: NDArray[np.float64], idx: NDArray[np.intp],
+            nominal: NDArray[np.float64], currents: NDArray[np.float64],
+            out: NDArray[np.float64]) -> None:
+    """:meth:`InterfaceCoupling.forces`, compiled, into ``out`` (N); ``idx`` rows: the
+    value references of f0, k_x, k_i."""
+    for k in range(out.size):
+        kx = values[idx[1, k]] - nominal[k]
+        kx *= x_now[k]
+        out[k] = values[idx[0, k]] + kx
+        out[k] += values[idx[2, k]] * currents[k]
+
+
 class InterfaceCoupling:
     """Reads the law inputs of a rotor unit and forms the AMB forces of a step.
 
@@ -83,9 +113,12 @@ class InterfaceCoupling:
     ----------
     unit : CoSimUnit
         The rotor unit whose ports include :func:`coupling_ports`.
+    compiled : bool
+        Use the compiled kernels (False: numpy, the same numbers).
     """
 
-    def __init__(self, unit: CoSimUnit) -> None:
+    def __init__(self, unit: CoSimUnit, compiled: bool = True) -> None:
+        self.compiled = compiled
         vr = unit.value_references
         self._real = unit.real
         self._f0 = vr(_amb_names("f0"))
@@ -100,6 +133,8 @@ class InterfaceCoupling:
         self._buffers = {name: np.zeros(n) for name in
                          ("f0", "kx", "ki", "current", "sampled", "bias", "gain", "predicted")}
         self.nominal_stiffness_n_m = np.zeros(n)
+        self._current_idx = np.vstack([self._current, self._sampled, self._bias, self._gain])
+        self._force_idx = np.vstack([self._f0, self._kx, self._ki])
 
     def take_nominal_stiffness(self) -> np.ndarray:
         """Store the AMBs' present displacement stiffness as the implicit one (N/m)."""
@@ -109,6 +144,9 @@ class InterfaceCoupling:
     def currents(self, x_now_m: np.ndarray) -> np.ndarray:
         """The current of each AMB axis over the coming step (A); see the module doc."""
         b = self._buffers
+        if self.compiled:
+            predicted_currents(self._real, x_now_m, self._current_idx, self._limit, b["current"])
+            return b["current"]
         real = self._real
         np.take(real, self._current, out=b["current"])
         limit = float(real[self._limit])
@@ -126,6 +164,10 @@ class InterfaceCoupling:
 
     def forces(self, x_now_m: np.ndarray, currents_a: np.ndarray, out: np.ndarray) -> np.ndarray:
         """``f0 + (k_x - k_x0) x_now + k_i i`` per AMB axis (N), into ``out``."""
+        if self.compiled:
+            affine_forces(self._real, x_now_m, self._force_idx, self.nominal_stiffness_n_m,
+                    currents_a, out)
+            return out
         b = self._buffers
         real = self._real
         np.take(real, self._f0, out=out)

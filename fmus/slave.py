@@ -35,11 +35,13 @@ imported by another FMU from a folder deleted since.
 from __future__ import annotations
 
 import ctypes
+import os
 import sys
 from collections.abc import Callable
 from typing import Any, ClassVar, NoReturn
 from xml.etree.ElementTree import Element
 
+import numpy as np
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Causality, Fmi2Variability
@@ -122,6 +124,15 @@ class UnitSlave(Fmi2Slave):
         self.default_experiment = DefaultExperiment(start_time=0.0, step_size=DEFAULT_STEP_S)
         for vr, port in enumerate(self.unit.ports):
             self.register_variable(self._variable(vr, port), nested=False)
+        ports = self.unit.ports
+        #: value references that fmi2GetReal / fmi2SetReal may name (Real ports; Real
+        #: inputs), for the vectorised calls below
+        self._real_ok = np.array([p.kind == "Real" for p in ports] + [False])
+        self._input_ok = np.array([p.kind == "Real" and p.causality == "input" for p in ports]
+                                  + [False])
+        self._get_cache: dict[tuple[int, ...], np.ndarray | None] = {}
+        self._set_cache: dict[tuple[int, ...], np.ndarray | None] = {}
+        self._register_direct_values()
 
     # -- variables ---------------------------------------------------------------------
 
@@ -164,7 +175,73 @@ class UnitSlave(Fmi2Slave):
             self._fail(UnitError(f"{name}: {port.causality} {port.name} cannot be set"))
         return refuse
 
+    def _register_direct_values(self) -> None:
+        """Let the FMU's binary read and write the unit's Real values itself.
+
+        The shim (``fmus/shim``) copies fmi2GetReal / fmi2SetReal of Real variables /
+        finite Real inputs straight from / into ``unit.real`` (kept, never reallocated)
+        instead of calling this slave; a unit run outside that binary (pythonfmu's
+        builder, another binary) is left as it is.
+        """
+        if self.resources is None:
+            return
+        binary = os.path.join(os.path.dirname(self.resources), "binaries", "linux64",
+                              f"{type(self).__name__}.so")
+        try:
+            library = ctypes.CDLL(binary, mode=os.RTLD_NOLOAD | os.RTLD_NOW)
+            register = library.msds_register_values
+        except (OSError, AttributeError):
+            return
+        real = self.unit.real
+        kinds = np.array([0 if p.kind != "Real" else 2 if p.causality == "input" else 1
+                          for p in self.unit.ports], dtype=np.uint8)
+        self._direct_kinds = kinds  # the binary keeps the pointer: keep the array
+        register.argtypes = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t)
+        register.restype = None
+        register(real.ctypes.data, kinds.ctypes.data, real.size)
+
     # -- FMI calls ---------------------------------------------------------------------
+
+    def _indices(self, vrs: list[int], allowed: np.ndarray,
+                 cache: dict[tuple[int, ...], np.ndarray | None]) -> np.ndarray | None:
+        """``vrs`` (FMI value references, unsigned) as an index array if every one is
+        allowed, else None; checked once per distinct list (a master repeats its lists)."""
+        key = tuple(vrs)
+        if key in cache:
+            return cache[key]
+        idx: np.ndarray | None = np.asarray(vrs, dtype=np.intp)
+        try:
+            if not allowed[idx].all():
+                idx = None
+        except IndexError:
+            idx = None
+        if len(cache) < 64:
+            cache[key] = idx
+        return idx
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        """fmi2GetReal: one vectorised read of ``unit.real`` (pythonfmu's is a Python
+        call per value)."""
+        idx = self._indices(vrs, self._real_ok, self._get_cache)
+        if idx is None:
+            return super().get_real(vrs)  # its message for a non-Real reference
+        return self.unit.real[idx].tolist()
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        """fmi2SetReal: Real inputs in one vectorised write; parameters (before
+        initialisation) and refusals go through the per-variable setters."""
+        idx = self._indices(vrs, self._input_ok, self._set_cache)
+        if idx is None:
+            return super().set_real(vrs, values)
+        array = np.asarray(values, dtype=float)
+        if not np.isfinite(array).all():
+            k = int(np.flatnonzero(~np.isfinite(array))[0])
+            port = self.unit.ports[int(idx[k])]
+            self._fail(UnitError(f"{type(self).__name__}: input {port.name} must be finite, "
+                                 f"got {array[k]!r}"))
+        self.unit.real[idx] = array
+        return None
+
 
     def _fail(self, exc: BaseException) -> NoReturn:
         """Raise ``exc`` as :class:`UnitError`: pythonfmu returns fmi2Fatal, logs the text.

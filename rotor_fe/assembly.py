@@ -207,6 +207,11 @@ class RotorSystem:
             out[u.dof_y] += u.mass_eccentricity_kg_m * (w * w * s - a * c)
         return out
 
+    @property
+    def unbalances(self) -> tuple[_UnbalanceDof, ...]:
+        """The unbalances as (dof_x, dof_y, m e in kg m, phase in rad, rotor) records."""
+        return self._unbalances
+
     def unbalance_phasors(self) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
         """Complex unbalance force vectors per unit omega^2 (kg m): ``(F_i, F_o)``.
 

@@ -23,7 +23,7 @@ Implementation
 --------------
 The step is linear in the state ``x = [q, v, a]`` and the force, so it is evaluated as
 ``x_{n+1} = Phi x_n + Gamma f_{n+1}`` with ``Phi`` (3n x 3n) and ``Gamma`` (3n x n)
-built once from an LU factorisation (``scipy.linalg.lu_factor``) of the effective
+built once from the inverse (``numpy.linalg.inv``: LAPACK's LU) of the effective
 matrix ``M + gamma h D + beta h^2 K``, and rebuilt only when the velocity matrix D
 changes (:meth:`NewmarkIntegrator.set_velocity_matrix`, e.g. during a run-up).
 For the reference mesh (36 DOFs) a step costs ~3 us, against ~15 us for the textbook
@@ -43,7 +43,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["DEFAULT_BETA", "DEFAULT_GAMMA", "NewmarkIntegrator", "initial_acceleration"]
@@ -58,7 +57,7 @@ def initial_acceleration(
     """Acceleration ``a0 = M^-1 (f0 - D v0 - K q0)`` (m/s^2...) consistent with the ODE."""
     M, D, K = (np.asarray(x, float) for x in (M, D, K))
     rhs = np.asarray(f0, float) - np.asarray(v0, float) @ D.T - np.asarray(q0, float) @ K.T
-    return scipy.linalg.solve(M, rhs.T, assume_a="pos").T
+    return np.linalg.solve(M, rhs.T).T
 
 
 class NewmarkIntegrator:
@@ -144,9 +143,7 @@ class NewmarkIntegrator:
             raise ValueError(f"velocity_matrix must be a finite ({n}, {n}) matrix")
         self._D[...] = D
         c_q, c_v = h * h * (0.5 - b), h * (1.0 - g)       # predictor coefficients of a_n
-        lu = scipy.linalg.lu_factor(self._M + g * h * D + b * h * h * self._K,
-                                    check_finite=False)
-        A_inv = scipy.linalg.lu_solve(lu, self._eye, check_finite=False)
+        A_inv = np.linalg.inv(self._M + g * h * D + b * h * h * self._K)
         AK, AD = A_inv @ self._K, A_inv @ D
         # a_{n+1} = A^-1 f + Pq q_n + Pv v_n + Pa a_n
         P = (-AK, -(h * AK + AD), -(c_q * AK + c_v * AD))

@@ -13,7 +13,10 @@ speed change, so no round-off accumulates at constant speed.
 
 The velocity matrix ``C + omega_i G_inner + omega_o G_outer`` uses the end-of-step
 speeds, and the step operator is rebuilt only when a speed differs from the one it
-was built with by more than ``speed_tolerance_rad_s`` (default 0: any change).
+was built with by more than ``speed_tolerance_rad_s`` (default 0: any change). The
+compiled path keeps the operator factorised (:mod:`rotor_fe.newmark_lu`): a rebuild
+there is one LU of the effective matrix (~10 us at 36 DOFs), against an inverse and two
+matrix products (0.2-0.4 ms) for the reference path's explicit operator.
 
 AMB stiffness coupled implicitly: with ``amb_stiffness_n_m`` (one value per AMB axis,
 N/m, > 0 = negative stiffness) the AMB force of a step is
@@ -33,6 +36,8 @@ from numpy.typing import NDArray
 
 from rotor_fe.assembly import RotorSystem
 from rotor_fe.newmark import DEFAULT_BETA, DEFAULT_GAMMA, NewmarkIntegrator
+from rotor_fe.newmark_lu import BUILT_INNER, BUILT_OUTER, FACTORISATIONS, operator_arrays
+from rotor_fe.step_kernel import advance_step, angle_state
 
 __all__ = ["DualRotorStepper", "RotorAngle"]
 
@@ -105,6 +110,11 @@ class DualRotorStepper:
     amb_stiffness_n_m : array_like (2 n_amb,), optional
         Displacement stiffness of each AMB axis coupled implicitly (N/m), in the order
         of ``amb_forces``; default none.
+    compiled : bool
+        Step with the compiled kernel :func:`rotor_fe.step_kernel.advance_step` (one
+        call, no allocation, the factorised operator); False: the Python reference
+        path (the same numbers to round-off; its ``integrator`` holds the operator,
+        which in the compiled path stays the one of the start speeds).
 
     Notes
     -----
@@ -125,6 +135,7 @@ class DualRotorStepper:
         beta: float = DEFAULT_BETA,
         speed_tolerance_rad_s: float = 0.0,
         amb_stiffness_n_m: Sequence[float] | None = None,
+        compiled: bool = True,
     ) -> None:
         if not math.isfinite(speed_tolerance_rad_s) or speed_tolerance_rad_s < 0.0:
             raise ValueError(
@@ -152,6 +163,7 @@ class DualRotorStepper:
             for k, d in enumerate(self._amb_dofs[::2])
         ]
         self.output = np.zeros(len(self._out_dofs))
+        self._amb_q = np.zeros(len(self._amb_dofs))
         self._force = np.zeros(system.n_dof)
         self.inner = RotorAngle(step_s, angle_inner0_rad, omega_inner0_rad_s)
         self.outer = RotorAngle(step_s, angle_outer0_rad, omega_outer0_rad_s)
@@ -171,11 +183,39 @@ class DualRotorStepper:
         )
         n = system.n_dof
         self.integrator.initialise(np.zeros(n), np.zeros(n), f0)
+        self.compiled = bool(compiled)
+        # the compiled path's arrays (the reference path uses the objects above)
+        self._angles = (angle_state(self.inner._anchor_angle, self.inner.omega_rad_s, 0.0,
+                                    self.inner.angle_rad, 0),
+                        angle_state(self.outer._anchor_angle, self.outer.omega_rad_s, 0.0,
+                                    self.outer.angle_rad, 0))
+        unbalances = system.unbalances
+        self._unb = (np.array([u.dof_x for u in unbalances], np.intp),
+                     np.array([u.dof_y for u in unbalances], np.intp),
+                     np.array([u.mass_eccentricity_kg_m for u in unbalances], float),
+                     np.array([u.rotor == "outer" for u in unbalances], np.bool_),
+                     np.array([u.phase_rad for u in unbalances], float))
+        self._no_load = (np.zeros(0, np.intp), np.zeros(0))
+        self._operator = None
+        if self.compiled:  # the factorised operator (rotor_fe.newmark_lu)
+            self._operator = operator_arrays(
+                system.M, system.C, system.G_inner, system.G_outer, K, step_s, gamma, beta,
+                *self._built_speeds, self.speed_tolerance_rad_s)
+            self._work = np.zeros(3 * n)
+
+    @property
+    def angles_rad(self) -> tuple[float, float]:
+        """(inner, outer) rotor angle now (rad)."""
+        if self.compiled:
+            return float(self._angles[0][3]), float(self._angles[1][3])
+        return self.inner.angle_rad, self.outer.angle_rad
 
     @property
     def amb_displacements(self) -> NDArray[np.float64]:
-        """x, y at the AMB nodes now (m), in the order of ``amb_forces`` (a new array)."""
-        return self.integrator.q[self._amb_dofs]
+        """x, y at the AMB nodes now (m), in the order of ``amb_forces`` (a buffer,
+        overwritten at the next call)."""
+        np.take(self.integrator.q, self._amb_dofs, out=self._amb_q)
+        return self._amb_q
 
     @property
     def step_count(self) -> int:
@@ -184,7 +224,9 @@ class DualRotorStepper:
 
     @property
     def factorisation_count(self) -> int:
-        """Times the Newmark step operator was built."""
+        """Times the Newmark step operator was built (compiled: factorised)."""
+        if self._operator is not None:
+            return int(self._operator[2][FACTORISATIONS])
         return self.integrator.factorisation_count
 
     def advance(
@@ -204,8 +246,9 @@ class DualRotorStepper:
             part of the AMB force that does not act through that stiffness).
         omega_inner_rad_s, omega_outer_rad_s : float
             Signed speeds at the end of the step (rad/s).
-        external_force : ndarray (n_dof,), optional
-            Further generalised force (N...), e.g. a ramped disk load.
+        external_force : ndarray (n_dof,) or (dofs, forces), optional
+            Further generalised force (N...), e.g. a ramped disk load; or only its
+            non-zero entries as a pair of arrays (DOF indices, N).
 
         Returns
         -------
@@ -217,6 +260,8 @@ class DualRotorStepper:
         wi, wo = float(omega_inner_rad_s), float(omega_outer_rad_s)
         if not (math.isfinite(wi) and math.isfinite(wo)):
             raise ValueError(f"speeds must be finite, got omega_inner={wi!r}, omega_outer={wo!r}")
+        if self.compiled:
+            return self._advance_compiled(k, amb_forces, wi, wo, external_force)
         phi_i = self.inner.advance(k, wi)
         phi_o = self.outer.advance(k, wo)
         bi, bo = self._built_speeds
@@ -229,8 +274,49 @@ class DualRotorStepper:
         )
         for dofs, forces in self._amb_slices:
             f[dofs] += amb_forces[forces]
-        if external_force is not None:
+        if isinstance(external_force, tuple):
+            for dof, value in zip(*external_force, strict=True):
+                f[dof] += value
+        elif external_force is not None:
             f += external_force
         self.integrator.step(f)
         np.take(self.integrator.q, self._out_dofs, out=self.output)
+        return self.output
+
+    def kernel_arrays(self) -> dict[str, object]:
+        """The arrays (views, updated in place) a compiled step of this stepper uses:
+        the Newmark state, the factorised operator (:mod:`rotor_fe.newmark_lu`), the
+        angle states, the unbalances, the DOFs."""
+        if self._operator is None:
+            raise RuntimeError("kernel_arrays: this stepper is not compiled")
+        mats, piv, op_state = self._operator
+        return {"x": self.integrator._x, "mats": mats, "piv": piv, "op_state": op_state,
+                "f": self._force, "work": self._work, "inner": self._angles[0],
+                "outer": self._angles[1], "unbalances": self._unb,
+                "amb_dofs": self._amb_dofs, "out_dofs": self._out_dofs, "output": self.output}
+
+    @property
+    def built_speeds(self) -> tuple[float, float]:
+        """The speeds (rad/s) the Newmark operator was built for."""
+        if self._operator is not None:
+            state = self._operator[2]
+            return float(state[BUILT_INNER]), float(state[BUILT_OUTER])
+        return self._built_speeds
+
+    def _advance_compiled(self, k: int, amb_forces: NDArray[np.float64], wi: float, wo: float,
+                          load_dofs_forces: tuple[NDArray, NDArray] | NDArray | None
+                          ) -> NDArray[np.float64]:
+        """:meth:`advance` through :func:`rotor_fe.step_kernel.advance_step`."""
+        if load_dofs_forces is None:
+            load_dofs, load_forces = self._no_load
+        elif isinstance(load_dofs_forces, tuple):
+            load_dofs, load_forces = load_dofs_forces
+        else:  # a full generalised force vector
+            load_dofs = np.flatnonzero(load_dofs_forces)
+            load_forces = load_dofs_forces[load_dofs]
+        integ = self.integrator
+        advance_step(integ._x, *self._operator, self._force, self._work, k, self.step_s,
+                     self._angles[0], self._angles[1], wi, wo, *self._unb, self._amb_dofs,
+                     amb_forces, load_dofs, load_forces, self._out_dofs, self.output)
+        integ.step_count += 1
         return self.output

@@ -19,6 +19,11 @@
  *      the folders searched.
  *   4. It loads pythonfmu's binary with RTLD_LOCAL and forwards every FMI call to it.
  *
+ * Direct values: a unit registers its value array (msds_register_values, from its slave's
+ * constructor, during fmi2Instantiate); fmi2GetReal of Real variables and fmi2SetReal of
+ * finite Real inputs are then copies in C, without entering Python (pythonfmu's calls
+ * cost ~10 us each); anything else (parameters, refusals, NaN) goes to the slave as before.
+ *
  * It keeps one Python thread state per host thread (pythonfmu would create and destroy
  * one in every call), returns fmi2Error instead of pythonfmu's fmi2Fatal when the unit
  * reported an error of its own instance (fmus/slave.py), and at process exit releases
@@ -30,6 +35,7 @@
 #include <Python.h>
 
 #include <dlfcn.h>
+#include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -453,6 +459,67 @@ static fmi2Status status_of(fmi2Status status) {
 }
 
 /* ------------------------------------------------------------------------------------ */
+/* Direct values                                                                        */
+
+enum { NOT_REAL = 0, REAL_READABLE = 1, REAL_INPUT = 2 };
+
+typedef struct Direct {
+    fmi2Component component;
+    double *values;              /* the unit's value array, by value reference */
+    const unsigned char *kinds;  /* per value reference: NOT_REAL, REAL_READABLE, REAL_INPUT */
+    size_t n;
+    struct Direct *next;
+} Direct;
+
+static Direct *g_direct;
+static __thread double *t_pending_values;
+static __thread const unsigned char *t_pending_kinds;
+static __thread size_t t_pending_n;
+
+/* Called by the slave's constructor (ctypes), inside fmi2Instantiate: the array and the
+ * kinds must live as long as the instance (the slave keeps them). */
+__attribute__((visibility("default"))) void msds_register_values(double *values,
+                                                                const unsigned char *kinds,
+                                                                size_t n) {
+    t_pending_values = values;
+    t_pending_kinds = kinds;
+    t_pending_n = n;
+}
+
+static Direct *direct_of(fmi2Component c) {
+    for (Direct *d = g_direct; d != NULL; d = d->next)
+        if (d->component == c) return d;
+    return NULL;
+}
+
+static void direct_add(fmi2Component c) {
+    if (c != NULL && t_pending_values != NULL) {
+        Direct *d = malloc(sizeof *d);
+        if (d != NULL) {
+            *d = (Direct){c, t_pending_values, t_pending_kinds, t_pending_n, NULL};
+            pthread_mutex_lock(&g_lock);
+            d->next = g_direct;
+            g_direct = d;
+            pthread_mutex_unlock(&g_lock);
+        }
+    }
+    t_pending_values = NULL;
+}
+
+static void direct_remove(fmi2Component c) {
+    pthread_mutex_lock(&g_lock);
+    for (Direct **p = &g_direct; *p != NULL; p = &(*p)->next) {
+        if ((*p)->component == c) {
+            Direct *gone = *p;
+            *p = gone->next;
+            free(gone);
+            break;
+        }
+    }
+    pthread_mutex_unlock(&g_lock);
+}
+
+/* ------------------------------------------------------------------------------------ */
 /* The FMI 2.0 functions                                                                */
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -473,8 +540,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     thread_state();
+    t_pending_values = NULL;
     fmi2Component component = inner.Instantiate(instanceName, fmuType, guid, resourceLocation,
                                                 functions, visible, loggingOn);
+    direct_add(component);
     if (component == NULL) {
         fprintf(stderr, "FMU instance '%s': pythonfmu could not instantiate the slave%s\n",
                 instanceName ? instanceName : "?",
@@ -487,7 +556,39 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component c) {
     if (g_state != 1 || c == NULL) return;
     thread_state();
+    direct_remove(c);
     inner.FreeInstance(c);
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
+    if (g_state != 1) return fmi2Error;
+    const Direct *d = direct_of(c);
+    if (d != NULL) {
+        size_t k = 0;
+        while (k < n && vr[k] < d->n && d->kinds[vr[k]] != NOT_REAL) k++;
+        if (k == n) {
+            for (k = 0; k < n; k++) v[k] = d->values[vr[k]];
+            return fmi2OK;
+        }
+    }
+    thread_state();
+    return status_of(inner.GetReal(c, vr, n, v));
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                       const fmi2Real v[]) {
+    if (g_state != 1) return fmi2Error;
+    const Direct *d = direct_of(c);
+    if (d != NULL) {
+        size_t k = 0;
+        while (k < n && vr[k] < d->n && d->kinds[vr[k]] == REAL_INPUT && isfinite(v[k])) k++;
+        if (k == n) {
+            for (k = 0; k < n; k++) d->values[vr[k]] = v[k];
+            return fmi2OK;
+        }
+    }
+    thread_state();
+    return status_of(inner.SetReal(c, vr, n, v));
 }
 
 /* Forward a function returning fmi2Status. */
@@ -509,8 +610,6 @@ FORWARD(EnterInitializationMode, (fmi2Component c), (c))
 FORWARD(ExitInitializationMode, (fmi2Component c), (c))
 FORWARD(Terminate, (fmi2Component c), (c))
 FORWARD(Reset, (fmi2Component c), (c))
-FORWARD(GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),
-        (c, vr, n, v))
 FORWARD(GetInteger,
         (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]),
         (c, vr, n, v))
@@ -519,9 +618,6 @@ FORWARD(GetBoolean,
         (c, vr, n, v))
 FORWARD(GetString,
         (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),
-        (c, vr, n, v))
-FORWARD(SetReal,
-        (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]),
         (c, vr, n, v))
 FORWARD(SetInteger,
         (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]),

@@ -1,8 +1,12 @@
 """The ``msds`` command.
 
-``msds run [SCENARIO] [--backend fmu|native] [--out DIR]``
+``msds run [SCENARIO] [--backend fmu|native] [--out DIR] [--realtime]``
     Co-simulate a scenario (default: paper Fig. 10, both AMB models) and write the
-    time series, ``summary.json`` and figures to DIR (default ``out/<scenario>``).
+    time series, ``summary.json`` and figures to DIR (default ``out/<scenario>``);
+    ``--realtime`` paces the steps to the wall clock and reports the latencies.
+``msds controller-server --port P [--host H] [--scenario SCENARIO]``
+    The built-in PID (the scenario's values) behind the UDP link of a scenario's
+    ``[units.controller] udp = "H:P"``, until Ctrl-C or SIGTERM.
 ``msds sweep SCENARIO --param NAME --values ...`` and ``msds paper [FIG ...]``
     Parameter sweeps and the paper's studies (see :mod:`scenarios.cli.sweep_commands`).
 ``msds build [--force]``
@@ -51,6 +55,16 @@ def _parser() -> argparse.ArgumentParser:
                      help="FMUs through fmpy (default) or the same units in process")
     run.add_argument("--out", type=Path, help="output folder (default out/<scenario name>)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--realtime", action="store_true",
+                     help="pace the macro steps to the wall clock at h, report latencies")
+    server = sub.add_parser("controller-server",
+                            help="the built-in PID behind the UDP controller link")
+    server.add_argument("--port", type=int, required=True, help="UDP port (0: any free one)")
+    server.add_argument("--host", default="127.0.0.1",
+                        help="address to listen on (default 127.0.0.1; 0.0.0.0: every one)")
+    server.add_argument("--scenario", type=Path,
+                        help="scenario whose PID values to use (default: "
+                             "scenarios/fig10_loaded.toml)")
     from scenarios.cli.sweep_commands import add_parsers
 
     add_parsers(sub)
@@ -141,7 +155,8 @@ def _run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     out = args.out or Path("out") / scenario.info.name
-    runs = run_scenario(scenario, out, args.backend, show_progress=not args.no_progress)
+    runs = run_scenario(scenario, out, args.backend, show_progress=not args.no_progress,
+                        realtime=args.realtime)
     status = 0
     for run in runs:
         s = run.summary
@@ -150,6 +165,7 @@ def _run(args: argparse.Namespace) -> int:
                 f"{' - ' + verdict['message'] if verdict['status'] != 'stable' else ''}; "
                 f"{s['wall_time_s']:.1f} s wall, {s['macro_step_us']:.0f} us per step")
         print(line)
+        _print_realtime_and_links(s)
         a = s.get("analysis")
         if a:
             disk1 = a["probes"].get("disk1", {})
@@ -160,12 +176,68 @@ def _run(args: argparse.Namespace) -> int:
                   f"f_o {disk1.get('x_fo_m', float('nan')):.3e} m; "
                   f"y f_i {disk1.get('y_fi_m', float('nan')):.3e} m, "
                   f"f_o {disk1.get('y_fo_m', float('nan')):.3e} m ({settled})")
-        if verdict["status"] == "failed":
+        if verdict["status"] in ("failed", "controller lost"):
             status = 1
     print(f"wrote {out}/summary.json and, per AMB model, {out}/<model>/: timeseries.csv, "
           "summary.json, disk1_time_history.png, orbits.png, disk1_spectrum.png, "
-          "amb1_vertical_current.png, force_current.png")
+          "amb1_vertical_current.png, force_current.png"
+          + (", realtime_latency.png" if args.realtime else ""))
     return status
+
+
+def _print_realtime_and_links(summary: dict) -> None:
+    """The real-time and UDP-link lines of a run's summary, if it has them."""
+    from scenarios.cosim.realtime import RealTimeReport
+
+    rt = summary.get("realtime")
+    if rt:
+        report = RealTimeReport(**{k: v for k, v in rt.items() if k != "figure"})
+        print(f"        {report.summary_line()}")
+        slow = report.slow_line()
+        if slow:
+            print(f"        {slow}")
+    for name, link in summary.get("links", {}).items():
+        rtt = link["round_trip_us"]
+        times = " / ".join("-" if rtt[q] is None else f"{rtt[q]:.0f}" for q in rtt)
+        print(f"        {name} over udp://{link['address']}: sent {link['sent']}, received "
+              f"{link['received']}, timeouts {link['timeouts']}, stale {link['stale']}, "
+              f"malformed {link['malformed']}; round trip median/p99/max {times} us")
+
+
+def _controller_server(args: argparse.Namespace) -> int:
+    import signal
+
+    from scenarios.runs.controller_server import (
+        ControllerResponder,
+        ControllerServer,
+        ServerSettings,
+        server_parameters,
+    )
+    from scenarios.runs.scenario_file import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    values = server_parameters(scenario)
+    responder = ControllerResponder(values)
+    try:
+        server = ControllerServer(responder, ServerSettings(args.host, args.port))
+    except OSError as exc:
+        raise ValueError(f"--host {args.host} --port {args.port}: cannot listen there: "
+                         f"{exc.strerror or exc}") from None
+    previous = {sig: signal.signal(sig, lambda *_: server.stop())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        host, port = server.address
+        print(f"msds controller-server: listening on udp://{host}:{port} with the PID of "
+              f"{scenario.info.name} (kp {values['kp']:g}, ki {values['ki']:g} 1/s, kd "
+              f"{values['kd']:g} s, T_s {values['sample_time']:g} s); Ctrl-C stops it",
+              flush=True)
+        server.serve()
+    finally:
+        server.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    print(f"msds controller-server: stopped after {responder.summary_line()}", flush=True)
+    return 0
 
 
 def _export_ssp(args: argparse.Namespace) -> int:
@@ -225,7 +297,7 @@ def main(argv: list[str] | None = None) -> int:
 
     commands = {"run": _run, "build": _build, "physics": _physics, "modes": _modes,
                 "sweep": sweep_command, "paper": paper_command, "export-ssp": _export_ssp,
-                "masters": _masters}
+                "masters": _masters, "controller-server": _controller_server}
     try:
         return commands[args.command](args)
     except (ModelFileError, ValueError) as exc:

@@ -21,8 +21,15 @@ communication point the master
 
 Initialisation is one Gauss-Seidel pass in ``order``: each unit leaves
 initialisation mode with the outputs of the units before it as inputs.
-Connections are resolved once into index arrays and buffers; a macro step makes
-no allocation on the master's side.
+Connections are resolved once into one value bus (every output, then every input; each
+unit's ports are views of it) and one index array per unit, so a gather is one
+``np.take``; a macro step makes no allocation on the master's side.
+
+Two compiled paths run the same algorithm: built-in units run natively step in
+:func:`~scenarios.cosim.native_loop.run_block` (blocks of 1000 steps, or one step at a
+time around an observer such as the real-time pacer), and when every unit is an FMU the
+exchange of a step is one C call (:mod:`scenarios.cosim.fmi_exchange`). Both give the
+Python loop's numbers (tests).
 """
 
 from __future__ import annotations
@@ -35,108 +42,35 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenarios.cosim.recorder import Recorder, TimeSeries
+from scenarios.cosim.fmi_exchange import FMIExchange, exchange_library
+from scenarios.cosim.master_records import (
+    MasterResult,
+    MasterSettings,
+    SignalSource,
+    StepObserver,
+    Verdict,
+)
+from scenarios.cosim.native_loop import DONE, UNIT_ERROR, NativeLoop, run_block
+from scenarios.cosim.recorder import Recorder
 from scenarios.cosim.system_description import (
     OPERATION_SIGNALS,
     SystemDescription,
     connection_pairs,
 )
-from scenarios.cosim.unit_handles import RealPort, UnitCallError, UnitHandle
+from scenarios.cosim.unit_handles import FMUHandle, RealPort, UnitCallError, UnitHandle
 
-__all__ = ["CoSimulation", "MasterResult", "MasterSettings", "SignalSource", "Verdict"]
-
-SignalSource = Callable[[float, np.ndarray], None]
-"""Fills ``out`` = [omega_inner, omega_outer, load_force] at time t (s)."""
+__all__ = ["CoSimulation", "MasterResult", "MasterSettings", "SignalSource", "StepObserver",
+           "Verdict"]
 
 
-@dataclass(frozen=True)
-class MasterSettings:
-    """Settings of the master algorithm.
+@dataclass
+class _RunState:
+    """What a run has found so far."""
 
-    Parameters
-    ----------
-    step_s : float
-        Communication step h (s).
-    n_steps : int
-        Steps to take.
-    record_every : int
-        Record every n-th communication point.
-    coupling : {"gauss-seidel", "jacobi"}
-        Coupling scheme.
-    order : tuple of str
-        Unit order.
-    clearance_m : float
-        Touchdown clearance of the journals (m).
-    current_limit_a : float
-        Control current limit (A).
-    saturation_hold_s : float
-        Time at the limit that counts as saturation (s).
-    start_time_s : float
-        t0 (s).
-    """
-
-    step_s: float
-    n_steps: int
-    record_every: int
-    coupling: str
-    order: tuple[str, ...]
-    clearance_m: float
-    current_limit_a: float
-    saturation_hold_s: float
-    start_time_s: float = 0.0
-
-
-@dataclass(frozen=True)
-class Verdict:
-    """How a run ended.
-
-    Attributes
-    ----------
-    status : str
-        ``stable``, ``touchdown``, ``current saturated``, ``diverged`` or ``failed``.
-    time_s : float or None
-        When it was decided (s).
-    where : str
-        The AMB, unit or variable concerned.
-    message : str
-        One line for people.
-    """
-
-    status: str
-    time_s: float | None = None
-    where: str = ""
-    message: str = ""
-
-    def to_dict(self) -> dict[str, object]:
-        """JSON-ready."""
-        return {"status": self.status, "time_s": self.time_s, "where": self.where,
-                "message": self.message}
-
-
-@dataclass(frozen=True)
-class MasterResult:
-    """Recorded series, verdict and cost of a run."""
-
-    series: TimeSeries
-    verdict: Verdict
-    steps: int
-    wall_time_s: float
-
-    @property
-    def macro_step_us(self) -> float:
-        """Wall time per communication step (µs)."""
-        return 1e6 * self.wall_time_s / max(self.steps, 1)
-
-
-class _Route:
-    """Copies outputs of one source into a unit's input buffer."""
-
-    def __init__(self, source: RealPort, src_idx: list[int], dst_idx: list[int]) -> None:
-        self.source = source
-        self.src = np.asarray(src_idx, dtype=np.intp)
-        self.dst = np.asarray(dst_idx, dtype=np.intp)
-        self.buffer = np.zeros(len(src_idx))
-
+    saturated_since: list[float]
+    verdict: Verdict | None = None
+    saturation: Verdict | None = None
+    last_step: int = 0
 
 class CoSimulation:
     """A co-simulation of units connected by a :class:`SystemDescription`.
@@ -162,33 +96,72 @@ class CoSimulation:
             raise ValueError(f"simulation.order must name every unit once: missing "
                              f"{unordered or '-'}, unknown {missing or '-'}")
         self.system, self.handles, self.signals, self.settings = system, handles, signals, settings
-        self.outputs: dict[str, RealPort] = {}
+        #: the signals' parameters for the compiled native loop (None: a plain callable)
+        self._operation_params = getattr(signals, "params", None)
+        outputs: dict[str, list[int]] = {}
         self.output_names: dict[str, list[str]] = {}
         for name, h in handles.items():
             spec = system.units[name]
             reverse = {v: k for k, v in spec.variables.items()}
             outs = [v for v in h.variables.values()
                     if v.causality == "output" and v.kind == "Real"]
-            self.outputs[name] = RealPort([v.value_reference for v in outs])
+            outputs[name] = [v.value_reference for v in outs]
             self.output_names[name] = [reverse.get(v.name, v.name) for v in outs]
-        self.outputs["operation"] = RealPort(list(range(len(OPERATION_SIGNALS))))
+        outputs["operation"] = list(range(len(OPERATION_SIGNALS)))
         self.output_names["operation"] = list(OPERATION_SIGNALS)
-        self.inputs: dict[str, RealPort] = {}
-        self.routes: dict[str, list[_Route]] = {}
-        self._resolve()
-        offsets, n = {}, 0
+        # one bus of values: every output, in (operation, order) order, then every input;
+        # each unit's ports are views of it, a gather is one np.take
+        self._offsets: dict[str, int] = {}
+        n_out = 0
         for unit in ("operation", *settings.order):
-            offsets[unit] = n
-            n += self.outputs[unit].n
-        self._row = np.zeros(n)
-        self._row_parts = [self.outputs[u].values for u in ("operation", *settings.order)]
+            self._offsets[unit] = n_out
+            n_out += len(outputs[unit])
+        pairs, self.skipped_connections = connection_pairs(system, self._exists)
+        sources: dict[str, list[tuple[int, str, int]]] = {n: [] for n in handles}
+        for (src_unit, src_var), (dst_unit, dst_var) in pairs:
+            if src_unit == "operation":
+                src_index = self.output_names["operation"].index(src_var)
+            else:
+                src_index = self._locate(f"{src_unit}.{src_var}")[1]
+            vr = self._variable(dst_unit, dst_var, "input")
+            sources[dst_unit].append((vr, src_unit, src_index))
+        n_in = sum(len(items) for items in sources.values())
+        self._bus = np.zeros(n_out + n_in)
+        self.outputs: dict[str, RealPort] = {}
+        for unit in ("operation", *settings.order):
+            a = self._offsets[unit]
+            self.outputs[unit] = RealPort(outputs[unit], self._bus[a:a + len(outputs[unit])])
+        self.inputs: dict[str, RealPort] = {}
+        #: per unit and input: (source unit, index in the source's outputs)
+        self.sources: dict[str, list[tuple[str, int]]] = {}
+        self._gather_index: dict[str, np.ndarray] = {}
+        a = n_out
+        for unit in settings.order:
+            items = sources[unit]
+            self.inputs[unit] = RealPort([vr for vr, _, _ in items], self._bus[a:a + len(items)])
+            self.sources[unit] = [(src_unit, k) for _, src_unit, k in items]
+            self._gather_index[unit] = np.array(
+                [self._offsets[src_unit] + k for _, src_unit, k in items], dtype=np.intp)
+            a += len(items)
+        self._row = self._bus[:n_out]
 
         def column(endpoint: str) -> int:
             unit, index = self._locate(endpoint)
-            return offsets[unit] + index
+            return self._offsets[unit] + index
 
         self._journals = [(column(x), column(y)) for x, y in system.journals]
+        self._stop_requested = False
         self._currents = [(column(x), column(y)) for x, y in system.currents]
+        #: every unit an FMU: the exchange of a step in one C call (None: Python's loop)
+        self._exchange: FMIExchange | None = None
+        lib = exchange_library() if all(
+            isinstance(handles[u], FMUHandle) for u in settings.order) else None
+        if lib is not None:
+            order = settings.order
+            self._exchange = FMIExchange(
+                lib, [handles[u] for u in order], [self.inputs[u] for u in order],
+                [self.outputs[u] for u in order], [self._gather_index[u] for u in order],
+                self._bus, settings.coupling == "jacobi")
 
     def _variable(self, unit: str, variable: str, causality: str) -> int:
         spec = self.system.units[unit]
@@ -216,32 +189,8 @@ class CoSimulation:
         info = self.handles[unit].variables.get(self.system.units[unit].fmu_name(variable))
         return info is not None and info.causality == causality and info.kind == "Real"
 
-    def _resolve(self) -> None:
-        targets: dict[str, list[tuple[int, str, int]]] = {n: [] for n in self.handles}
-        pairs, self.skipped_connections = connection_pairs(self.system, self._exists)
-        for (src_unit, src_var), (dst_unit, dst_var) in pairs:
-            if src_unit == "operation":
-                src_index = self.output_names["operation"].index(src_var)
-            else:
-                src_index = self._locate(f"{src_unit}.{src_var}")[1]
-            vr = self._variable(dst_unit, dst_var, "input")
-            targets[dst_unit].append((vr, src_unit, src_index))
-        for unit, items in targets.items():
-            port = RealPort([vr for vr, _, _ in items])
-            self.inputs[unit] = port
-            groups: dict[str, tuple[list[int], list[int]]] = {}
-            for k, (_, src_unit, src_index) in enumerate(items):
-                src, dst = groups.setdefault(src_unit, ([], []))
-                src.append(src_index)
-                dst.append(k)
-            self.routes[unit] = [_Route(self.outputs[s], src, dst)
-                                 for s, (src, dst) in groups.items()]
-
     def _gather(self, unit: str) -> None:
-        values = self.inputs[unit].values
-        for route in self.routes[unit]:
-            route.source.values.take(route.src, out=route.buffer)
-            values[route.dst] = route.buffer
+        self._bus.take(self._gather_index[unit], out=self.inputs[unit].values)
 
     def channels(self) -> tuple[list[str], list[str]]:
         """Recorded channel names ``unit.variable`` and their units."""
@@ -256,13 +205,21 @@ class CoSimulation:
                     units.append(info.unit or "1")
         return names, units
 
-    def run(self, progress: Callable[[int], None] | None = None) -> MasterResult:
+    def request_stop(self) -> None:
+        """Ask a running :meth:`run` to stop after the present step (verdict
+        ``interrupted``); safe to call from a signal handler."""
+        self._stop_requested = True
+
+    def run(self, progress: Callable[[int], None] | None = None,
+            observer: StepObserver | None = None) -> MasterResult:
         """Initialise and step to the end (or to a verdict); never leaves units open.
 
         Parameters
         ----------
         progress : callable, optional
             Called with the number of steps done, every 1000 steps.
+        observer : StepObserver, optional
+            Called before and after every macro step (a real-time pacer).
         """
         s = self.settings
         h, t0 = s.step_s, s.start_time_s
@@ -272,68 +229,139 @@ class CoSimulation:
             dtype=np.intp)
         recorder = Recorder([names[k] for k in recorded], [units[k] for k in recorded],
                             s.n_steps // s.record_every + 1)
-        row, row_parts = self._row, self._row_parts
-        order = [(u, self.handles[u], self.inputs[u], self.outputs[u]) for u in s.order]
+        row = self._row
         ops = self.outputs["operation"].values
-        jacobi = s.coupling == "jacobi"
-        verdict: Verdict | None = None
-        saturated_since = [math.nan] * len(self._currents)
-        saturation: Verdict | None = None
+        state = _RunState(saturated_since=[math.nan] * len(self._currents))
+        native: NativeLoop | None = None
         k = 0
         wall0 = time.perf_counter()
         try:
             self.signals(t0, ops)
-            for unit, handle, inputs, outputs in order:
+            for unit in s.order:
+                handle = self.handles[unit]
                 self._gather(unit)
-                handle.set_real(inputs)
+                handle.set_real(self.inputs[unit])
                 handle.exit_initialization()
-                handle.get_real(outputs)
-            np.concatenate(row_parts, out=row)
-            np.take(row, recorded, out=recorder.row_buffer)
+                handle.get_real(self.outputs[unit])
+            row.take(recorded, out=recorder.row_buffer)
             recorder.commit(t0)
-            for k in range(1, s.n_steps + 1):
-                t = t0 + (k - 1) * h
-                self.signals(t, ops)
-                if jacobi:
-                    for unit, handle, inputs, _ in order:
-                        self._gather(unit)
-                        handle.set_real(inputs)
-                    for _, handle, _, _ in order:
-                        handle.do_step(t, h)
-                    for _, handle, _, outputs in order:
-                        handle.get_real(outputs)
-                else:
-                    for unit, handle, inputs, outputs in order:
-                        self._gather(unit)
-                        handle.set_real(inputs)
-                        handle.do_step(t, h)
-                        handle.get_real(outputs)
-                        if not math.isfinite(outputs.values.sum()):
-                            break  # a NaN goes no further than the unit that made it
-                t_end = t0 + k * h
-                np.concatenate(row_parts, out=row)
-                verdict = self._non_finite(t_end) or self._supervise(t_end, saturated_since)
-                if verdict is not None and verdict.status == "current saturated":
-                    saturation = saturation or verdict
-                    verdict = None
-                if k % s.record_every == 0 or verdict is not None:
-                    np.take(row, recorded, out=recorder.row_buffer)
-                    recorder.commit(t_end)
-                if verdict is not None:
+            k = 1
+            while k <= s.n_steps and state.verdict is None:
+                if self._stop_requested:
+                    done = state.last_step
+                    state.verdict = Verdict("interrupted", t0 + done * h, "", f"interrupted at "
+                                            f"t = {t0 + done * h:.6g} s after {done} steps")
                     break
-                if progress is not None and k % 1000 == 0:
-                    progress(k)
+                if native is None and k == 2:
+                    native = NativeLoop.build(self)  # the units have taken their first step
+                    if native is not None and observer is not None:
+                        # load the compiled loop now (a block of no step), not in a paced step
+                        self._native_block(native, k, state, recorder, recorded, None, k - 1)
+                if native is not None and observer is None:
+                    k = self._native_block(native, k, state, recorder, recorded, progress)
+                    continue
+                if observer is not None:
+                    observer.before_step(k)
+                if native is not None:  # one step of the compiled loop
+                    self._native_block(native, k, state, recorder, recorded, progress, k)
+                else:
+                    state.last_step = k  # also the step in progress if a unit fails in it
+                    self._generic_step(k, state)
+                    if k % s.record_every == 0 or state.verdict is not None:
+                        row.take(recorded, out=recorder.row_buffer)
+                        recorder.commit(t0 + k * h)
+                    if progress is not None and k % 1000 == 0:
+                        progress(k)
+                if observer is not None:
+                    observer.after_step(k)
+                k += 1
+            if self._exchange is not None:
+                self._exchange.sync_times(t0 + state.last_step * h)
         except UnitCallError as exc:
-            verdict = Verdict("failed", exc.time_s, exc.unit, str(exc))
+            state.verdict = Verdict(exc.verdict_status, exc.time_s, exc.unit, str(exc))
         wall = time.perf_counter() - wall0
-        if verdict is None:
-            verdict = saturation or Verdict("stable", None, "", "no touchdown, no divergence, "
-                                            "no current held at its limit")
-        return MasterResult(recorder.series(), verdict, k, wall)
+        verdict = state.verdict or state.saturation or Verdict(
+            "stable", None, "", "no touchdown, no divergence, no current held at its limit")
+        return MasterResult(recorder.series(), verdict, state.last_step, wall)
+
+    def _generic_step(self, k: int, state: _RunState) -> None:
+        """Macro step k (from t_(k-1)) unit by unit through the handles; supervise."""
+        s = self.settings
+        t = s.start_time_s + (k - 1) * s.step_s
+        self.signals(t, self.outputs["operation"].values)
+        order = s.order
+        if self._exchange is not None:
+            self._exchange.step(t, s.step_s)
+        elif s.coupling == "jacobi":
+            for unit in order:
+                self._gather(unit)
+                self.handles[unit].set_real(self.inputs[unit])
+            for unit in order:
+                self.handles[unit].do_step(t, s.step_s)
+            for unit in order:
+                self.handles[unit].get_real(self.outputs[unit])
+        else:
+            for unit in order:
+                handle, outputs = self.handles[unit], self.outputs[unit]
+                self._gather(unit)
+                handle.set_real(self.inputs[unit])
+                handle.do_step(t, s.step_s)
+                handle.get_real(outputs)
+                values = outputs.values
+                if not math.isfinite(values.dot(values)):
+                    break  # a NaN goes no further than the unit that made it
+        self._judge(s.start_time_s + k * s.step_s, state)
+
+    def _judge(self, t_end: float, state: _RunState) -> None:
+        """The verdict of the outputs at ``t_end``; a saturation is kept, the run goes on."""
+        verdict = self._non_finite(t_end) or self._supervise(t_end, state.saturated_since)
+        if verdict is not None and verdict.status == "current saturated":
+            state.saturation = state.saturation or verdict
+            verdict = None
+        state.verdict = verdict
+
+    def _native_block(self, native: NativeLoop, k: int, state: _RunState, recorder: Recorder,
+                      recorded: np.ndarray, progress: Callable[[int], None] | None,
+                      last: int | None = None) -> int:
+        """Steps from k up to ``last`` (default: the next multiple of 1000) in
+        :func:`run_block`; returns the next step (the state says why it stopped)."""
+        s = self.settings
+        end = min(s.n_steps, (k // 1000 + 1) * 1000) if last is None else last
+        native.sync_in(state.saturated_since)
+        state.last_step = k - 1
+        call = native.block_call
+        if call is None:  # the arguments of every block of this run, positional, built once
+            rec_t, rec_values = recorder.buffers()
+            call = native.block_call = native.positional(
+                k0=0, k1=0, op_params=self._operation_params, saturation_seen=False,
+                recorded=recorded, record_every=s.record_every, rec_t=rec_t,
+                rec_values=rec_values, rec_rows=np.zeros(1, dtype=np.int64))
+        call[0], call[1] = k, end + 1
+        call[native.saturation_slot] = state.saturation is not None
+        rows = call[native.rows_slot]
+        rows[0] = recorder.rows
+        nxt, event, where = run_block(*call)
+        recorder.rows = int(rows[0])
+        native.sync_out(state.saturated_since)
+        t0, h = s.start_time_s, s.step_s
+        if event == DONE:
+            state.last_step = end
+            if progress is not None and end % 1000 == 0:
+                progress(end)
+            return nxt
+        done = nxt - 1
+        state.last_step = done
+        if event == UNIT_ERROR:  # the unit's own call raises its error (UnitCallError)
+            unit = s.order[where]
+            self.handles[unit].do_step(t0 + (done - 1) * h, h)
+            raise UnitCallError(unit, "doStep", "error", t0 + (done - 1) * h,
+                                "the compiled step failed")
+        self._judge(t0 + done * h, state)
+        return nxt
 
     def _non_finite(self, t: float) -> Verdict | None:
         """``diverged`` naming the first unit (in order) with a NaN or infinite output."""
-        if math.isfinite(self._row.sum()):
+        if math.isfinite(self._row.dot(self._row)):
             return None
         for unit in ("operation", *self.settings.order):
             port = self.outputs[unit]

@@ -98,6 +98,11 @@ class Recorder:
         self._t[self.rows] = t_s
         self.rows += 1
 
+    def buffers(self) -> tuple[np.ndarray, np.ndarray]:
+        """The time (s) and value arrays rows are written into (a compiled loop fills
+        them directly, then sets :attr:`rows`)."""
+        return self._t, self._values
+
     @property
     def full(self) -> bool:
         """True when no row is left."""

@@ -4,6 +4,9 @@ A TOML file (the shipped one is ``scenarios/systems/conventional_msds.toml``)::
 
     [units.<name>]       fmu = "DualRotor" | "AMB" | "Controller" | "<path>.fmu"
                          role = "rotor" | "amb" | "controller" | "none"
+                         or, for an external controller over UDP (no fmu, no role):
+                         udp = "<host>:<port>", udp_timeout_s, udp_on_timeout,
+                         udp_max_timeouts, udp_init_timeout_s
     [[connections]]      from = "<unit>.<variable>", to = ["<unit>.<variable>", ...]
                          optional = true: left out where an FMU lacks the variable
     [recording]          exclude = ["<unit>.<variable pattern>", ...] (fnmatch)
@@ -24,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from fmus.model_data.records import ModelFileError, read_toml
+from scenarios.cosim.udp_controller import UDPControllerSettings, parse_address
 
 __all__ = [
     "BUILTIN_FMUS",
@@ -56,7 +60,8 @@ class UnitSpec:
     name : str
         Instance name.
     fmu : str
-        A built-in FMU name or the absolute path of an ``.fmu`` file.
+        A built-in FMU name or the absolute path of an ``.fmu`` file; ``""`` for a unit
+        over UDP.
     role : str
         One of :data:`ROLES`.
     variables : dict
@@ -64,6 +69,9 @@ class UnitSpec:
         names that differ).
     parameters : dict
         Explicit parameter values by the FMU's own names, set after the role's.
+    udp : UDPControllerSettings, optional
+        An external controller over UDP stands in for the unit
+        (:mod:`scenarios.cosim.udp_controller`); then ``fmu`` is ``""``.
     """
 
     name: str
@@ -71,11 +79,17 @@ class UnitSpec:
     role: str
     variables: dict[str, str] = field(default_factory=dict)
     parameters: dict[str, Any] = field(default_factory=dict)
+    udp: UDPControllerSettings | None = None
 
     @property
     def builtin(self) -> bool:
         """True for a built-in FMU (also runnable natively)."""
         return self.fmu in BUILTIN_FMUS
+
+    @property
+    def fmu_file(self) -> bool:
+        """True for a replacement FMU file (neither built-in nor over UDP)."""
+        return not self.builtin and self.udp is None
 
     def fmu_name(self, variable: str) -> str:
         """The FMU's own name of a description variable."""
@@ -172,8 +186,47 @@ def _endpoint(text: Any, where: str, units: dict[str, UnitSpec]) -> tuple[str, s
     return unit, variable
 
 
+#: The keys of a unit over UDP, with the setting each one fills.
+_UDP_KEYS = {"udp": "", "udp_timeout_s": "timeout_s", "udp_on_timeout": "on_timeout",
+             "udp_max_timeouts": "max_timeouts", "udp_init_timeout_s": "init_timeout_s"}
+
+
+def _udp_spec(name: str, table: dict[str, Any], where: str) -> UnitSpec:
+    """A unit over UDP from its table (one-line errors naming the field)."""
+    for key in table:
+        if key not in _UDP_KEYS:
+            raise ModelFileError(
+                f"{where}.{key}: not with udp (the external controller holds its own "
+                f"parameters and names); expected one of {', '.join(_UDP_KEYS)}")
+    text = table["udp"]
+    if not isinstance(text, str):
+        raise ModelFileError(f"{where}.udp: expected \"host:port\", got {text!r}")
+    try:
+        host, port = parse_address(text)
+    except ValueError as exc:
+        raise ModelFileError(f"{where}.udp: {exc}") from None
+    values = {_UDP_KEYS[k]: v for k, v in table.items() if k != "udp"}
+    for key, value in values.items():
+        text_wanted = key == "on_timeout"
+        if isinstance(value, bool) or text_wanted != isinstance(value, str):
+            wanted = "\"hold\" or \"zero\"" if text_wanted else "a number"
+            raise ModelFileError(f"{where}.udp_{key}: expected {wanted}, got {value!r}")
+    try:
+        settings = UDPControllerSettings(host, port, **values)
+    except ValueError as exc:
+        raise ModelFileError(f"{where}.{exc}") from None
+    return UnitSpec(name, "", "none", udp=settings)
+
+
 def unit_spec(name: str, table: dict[str, Any], where: str, base_dir: Path) -> UnitSpec:
-    """Read one ``[units.<name>]`` table; a relative FMU path is resolved from ``base_dir``."""
+    """Read one ``[units.<name>]`` table; a relative FMU path is resolved from ``base_dir``.
+
+    A table with ``udp`` is an external controller over UDP (:func:`_udp_spec`).
+    """
+    if "udp" in table:
+        if "fmu" in table:
+            raise ModelFileError(f"{where}.fmu: give either fmu or udp, not both")
+        return _udp_spec(name, table, where)
     allowed = ("fmu", "role", "variables", "parameters")
     for key in table:
         if key not in allowed:
@@ -182,7 +235,8 @@ def unit_spec(name: str, table: dict[str, Any], where: str, base_dir: Path) -> U
     fmu = table.get("fmu")
     if not isinstance(fmu, str) or not fmu:
         raise ModelFileError(f"{where}.fmu: expected a built-in FMU name "
-                             f"({', '.join(BUILTIN_FMUS)}) or a path to an .fmu file")
+                             f"({', '.join(BUILTIN_FMUS)}), a path to an .fmu file, or "
+                             "udp = \"host:port\" instead of fmu")
     if fmu not in BUILTIN_FMUS:
         path = (base_dir / fmu).resolve()
         if path.suffix != ".fmu":

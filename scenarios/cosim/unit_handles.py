@@ -38,7 +38,13 @@ __all__ = [
 
 
 class UnitCallError(RuntimeError):
-    """A unit failed: names the unit, the call, the status and the time."""
+    """A unit failed: names the unit, the call, the status and the time.
+
+    ``verdict_status`` is the run's verdict when it ends on this error (``failed``;
+    a subclass may carry its own, e.g. ``controller lost``).
+    """
+
+    verdict_status = "failed"
 
     def __init__(self, unit: str, function: str, status: str, time_s: float, detail: str = ""):
         where = f"at t = {time_s:.6g} s" if math.isfinite(time_s) else "before the first step"
@@ -60,12 +66,21 @@ class VariableInfo:
 
 
 class RealPort:
-    """Prepared index array + value buffer for repeated get/set of Real variables."""
+    """Prepared index array + value buffer for repeated get/set of Real variables.
 
-    def __init__(self, value_references: list[int]) -> None:
+    ``values`` may be given: a contiguous float64 view (the master's bus), which the
+    port then reads and writes in place.
+    """
+
+    def __init__(self, value_references: list[int], values: np.ndarray | None = None) -> None:
         self.vr = np.asarray(value_references, dtype=np.uintc)
         self.index = self.vr.astype(np.intp)
-        self.values = np.zeros(len(value_references))
+        if values is None:
+            values = np.zeros(len(value_references))
+        elif values.shape != (len(value_references),) or not values.flags.c_contiguous:
+            raise ValueError("RealPort values must be a contiguous array of one value per "
+                             "value reference")
+        self.values = values
         self.n = len(value_references)
         self.c_vr = (ctypes.c_uint * self.n).from_buffer(self.vr) if self.n else None
         self.c_values = (ctypes.c_double * self.n).from_buffer(self.values) if self.n else None
@@ -126,7 +141,7 @@ class NativeHandle:
 
     def get_real(self, port: RealPort) -> None:
         """Read the unit's variables ``port.index`` into ``port.values``."""
-        np.take(self.unit.real, port.index, out=port.values)
+        self.unit.real.take(port.index, out=port.values)
 
     def get_value(self, name: str) -> Any:
         """Any variable by name (e.g. a calculated parameter)."""
@@ -145,6 +160,11 @@ class NativeHandle:
 
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+
+
+def _raise_status(function: str, status: int) -> None:
+    """Raise fmpy's exception for a failing status (handled by ``FMUHandle._call``)."""
+    raise FMICallException(function=function, status=status)
 
 
 class FMUHandle:
@@ -194,14 +214,22 @@ class FMUHandle:
         self._failed_status = 0
         self._call("fmi2Instantiate", self.fmu.instantiate, False, self._callbacks, True)
         self._instantiated = True
-        self._set_real = self.fmu.fmi2SetReal
-        self._get_real = self.fmu.fmi2GetReal
-        self._do_step = self.fmu.fmi2DoStep
+        # the hot path calls the library's functions directly (fmpy set their argtypes)
+        # and checks the status in _check, without fmpy's per-call Python wrapper
+        self._component = self.fmu.component
+        self._set_real = self.fmu.dll.fmi2SetReal
+        self._get_real = self.fmu.dll.fmi2GetReal
+        self._do_step = self.fmu.dll.fmi2DoStep
 
     def _log(self, env: Any, instance: bytes, status: int, category: bytes, message: bytes) -> None:
         text = message.decode("utf-8", "replace") if message else ""
         self.messages.append(text)
         del self.messages[:-20]
+
+    def _check(self, function: str, status: int) -> None:
+        """A status above fmi2Warning from a direct call raises :class:`UnitCallError`."""
+        if status > 1:
+            self._call(function, _raise_status, function, status)
 
     def _call(self, function: str, call: Any, *args: Any) -> Any:
         """Run ``call(*args)``, one FMI call; a failing status raises :class:`UnitCallError`."""
@@ -240,14 +268,14 @@ class FMUHandle:
     def set_real(self, port: RealPort) -> None:
         """fmi2SetReal of ``port.values`` (no allocation)."""
         if port.n:
-            self._call("fmi2SetReal", self._set_real, self.fmu.component, port.c_vr, port.n,
-                       port.c_values)
+            self._check("fmi2SetReal",
+                        self._set_real(self._component, port.c_vr, port.n, port.c_values))
 
     def get_real(self, port: RealPort) -> None:
         """fmi2GetReal into ``port.values`` (no allocation)."""
         if port.n:
-            self._call("fmi2GetReal", self._get_real, self.fmu.component, port.c_vr, port.n,
-                       port.c_values)
+            self._check("fmi2GetReal",
+                        self._get_real(self._component, port.c_vr, port.n, port.c_values))
 
     def get_value(self, name: str) -> Any:
         """Any variable by name (e.g. a calculated parameter)."""
@@ -258,7 +286,7 @@ class FMUHandle:
 
     def do_step(self, time_s: float, step_s: float) -> None:
         """fmi2DoStep."""
-        self._call("fmi2DoStep", self._do_step, self.fmu.component, time_s, step_s, 1)
+        self._check("fmi2DoStep", self._do_step(self._component, time_s, step_s, 1))
         self.time_s = time_s + step_s
 
     def close(self) -> None:

@@ -2,7 +2,8 @@
 
 Owns the scenario file (TOML -> :class:`Scenario`), the set-up of the units from the
 model, the scenario and the system description (roles, parameters, signals), the run
-of each AMB model with its results folder, and the progress bar.
+of each AMB model with its results folder, the progress bar, and the controller
+server behind the UDP link.
 
 May import: :mod:`scenarios.cosim`, :mod:`scenarios.analysis`, :mod:`fmus` and the
 physics packages.

@@ -7,13 +7,17 @@ For each AMB model of the scenario, :func:`run_scenario` writes into
 - ``summary.json``: settings, verdict, steady-state amplitudes, the disk-1
   components m f_o ± n f_i, current peaks, k_i and k_s of each AMB, wall time;
 - the figures of :func:`scenarios.analysis.run_figures.write_run_figures`;
+- with ``realtime``: ``realtime_latency.png`` and the pacing figures in the summary
+  (``realtime``: steps, misses, computation and lateness percentiles, the set-up step);
 
-and ``<out>/summary.json`` with one entry per model. What was computed before a
-touchdown or a failure is written too.
+and ``<out>/summary.json`` with one entry per model. A unit over UDP adds its link
+counters and round-trip times to the summary (``links``). What was computed before
+a touchdown or a failure is written too.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -26,11 +30,14 @@ from typing import Any
 from fmus.model_data.model import MSDSModel, load_model
 from scenarios.analysis.run_analysis import RunAnalysis, analyse_run
 from scenarios.cosim.master import CoSimulation, MasterResult, MasterSettings
+from scenarios.cosim.realtime import RealTimePacer, RealTimeReport, RealTimeSettings, paused_gc
 from scenarios.cosim.system_description import SystemDescription, load_system
+from scenarios.cosim.udp_controller import UDPControllerHandle
 from scenarios.runs.scenario_file import Scenario
 from scenarios.runs.units_setup import (
     build_needed_fmus,
     check_fmu_files,
+    check_udp_addresses,
     close_all,
     controller_parameters,
     open_units,
@@ -38,7 +45,7 @@ from scenarios.runs.units_setup import (
     start_speeds,
 )
 
-__all__ = ["ModelRun", "prepare", "run_model", "run_scenario"]
+__all__ = ["ModelOutcome", "ModelRun", "prepare", "run_model", "run_scenario", "simulate"]
 
 
 @dataclass(frozen=True)
@@ -82,10 +89,62 @@ def _stiffness(handles: dict[str, Any], system: SystemDescription) -> dict[str, 
     return found
 
 
+@dataclass(frozen=True)
+class ModelOutcome:
+    """What one run of an AMB model gives besides the series.
+
+    Attributes
+    ----------
+    result : MasterResult
+    stiffness : dict
+        k_i (N/A) and k_s (N/m) at the centre of each AMB unit that reports them.
+    links : dict
+        Per unit over UDP: its counters and round-trip times (µs), JSON-ready.
+    realtime : RealTimeReport or None
+        The pacing of a real-time run.
+    pacer : RealTimePacer or None
+        Its per-step records (computation, lateness).
+    """
+
+    result: MasterResult
+    stiffness: dict[str, dict[str, float]]
+    links: dict[str, dict[str, Any]]
+    realtime: RealTimeReport | None = None
+    pacer: RealTimePacer | None = None
+
+
+def simulate(scenario: Scenario, amb_model: str, backend: str, model: MSDSModel,
+             system: SystemDescription, progress: Any = None, fmu_dir: Path | None = None,
+             realtime: RealTimeSettings | None = None) -> ModelOutcome:
+    """Run one AMB model, paced to the wall clock if ``realtime``; the units are always
+    freed.
+
+    Parameters
+    ----------
+    realtime : RealTimeSettings, optional
+        Pace the steps (:class:`~scenarios.cosim.realtime.RealTimePacer`); the cyclic
+        garbage collector is paused for the run.
+    """
+    handles = open_units(system, scenario, model, amb_model, backend, fmu_dir)
+    pacer = None if realtime is None else RealTimePacer(realtime, scenario.simulation.n_steps)
+    try:
+        cosim = CoSimulation(system, handles, operation_signals(scenario, model),
+                             master_settings(scenario, model))
+        with paused_gc() if pacer is not None else contextlib.nullcontext():
+            result = cosim.run(progress, pacer)
+        stiffness = _stiffness(handles, system) if result.verdict.status != "failed" else {}
+        links = {name: h.report() for name, h in handles.items()
+                 if isinstance(h, UDPControllerHandle)}
+    finally:
+        close_all(handles)
+    return ModelOutcome(result, stiffness, links, None if pacer is None else pacer.report(),
+                        pacer)
+
+
 def run_model(scenario: Scenario, amb_model: str, backend: str, model: MSDSModel,
               system: SystemDescription, progress: Any = None,
               fmu_dir: Path | None = None) -> tuple[MasterResult, dict[str, dict[str, float]]]:
-    """Run one AMB model; the units are always freed.
+    """Run one AMB model (:func:`simulate`, not paced); the units are always freed.
 
     Returns
     -------
@@ -93,15 +152,8 @@ def run_model(scenario: Scenario, amb_model: str, backend: str, model: MSDSModel
     stiffness : dict
         k_i (N/A) and k_s (N/m) at the centre of each AMB unit that reports them.
     """
-    handles = open_units(system, scenario, model, amb_model, backend, fmu_dir)
-    try:
-        cosim = CoSimulation(system, handles, operation_signals(scenario, model),
-                             master_settings(scenario, model))
-        result = cosim.run(progress)
-        stiffness = _stiffness(handles, system) if result.verdict.status != "failed" else {}
-    finally:
-        close_all(handles)
-    return result, stiffness
+    outcome = simulate(scenario, amb_model, backend, model, system, progress, fmu_dir)
+    return outcome.result, outcome.stiffness
 
 
 def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str,
@@ -147,9 +199,14 @@ def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str
 
 
 def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
-                 show_progress: bool = True, fmu_dir: Path | None = None) -> list[ModelRun]:
-    """Run every AMB model of a scenario and write the results (see module docstring)."""
+                 show_progress: bool = True, fmu_dir: Path | None = None,
+                 realtime: bool = False) -> list[ModelRun]:
+    """Run every AMB model of a scenario and write the results (see module docstring).
+
+    ``realtime``: pace each run's steps to the wall clock at h (one run after the other).
+    """
     from amb_nmcm.capacity import bearing_capacity_curves
+    from scenarios.analysis.realtime_figure import FIGURE_NAME, plot_realtime_latency
     from scenarios.analysis.run_figures import write_run_figures
     from scenarios.runs.progress import progress_bar
 
@@ -157,19 +214,31 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
     model, system = prepare(scenario)
     build_needed_fmus(system, backend, fmu_dir)
     check_fmu_files(system, scenario)  # a bad FMU is refused before anything is written
+    check_udp_addresses(system, scenario)  # and so is a bad UDP address
+    pacing = RealTimeSettings(scenario.simulation.step_s) if realtime else None
     out_dir.mkdir(parents=True, exist_ok=True)
     curves = bearing_capacity_curves(model.amb)
     runs = []
     for amb_model in scenario.info.amb_models:
-        label = f"{scenario.info.name} [{amb_model}, {backend}]"
+        label = f"{scenario.info.name} [{amb_model}, {backend}{', real time' * realtime}]"
         with progress_bar(scenario.simulation.n_steps, label, show_progress) as bar:
-            result, stiffness = run_model(scenario, amb_model, backend, model, system,
-                                          bar.update_to, fmu_dir)
-            bar.update_to(result.steps)
+            outcome = simulate(scenario, amb_model, backend, model, system, bar.update_to,
+                               fmu_dir, pacing)
+            bar.update_to(outcome.result.steps)
+        result = outcome.result
         t0 = time.perf_counter()
-        summary, analysis = summarise(scenario, model, amb_model, backend, result, stiffness)
+        summary, analysis = summarise(scenario, model, amb_model, backend, result,
+                                      outcome.stiffness)
         folder = out_dir / amb_model
         folder.mkdir(parents=True, exist_ok=True)
+        if outcome.links:
+            summary["links"] = outcome.links
+        if outcome.realtime is not None and outcome.pacer is not None:
+            paced = slice(len(outcome.realtime.setup_us), outcome.pacer.steps)
+            plot_realtime_latency(outcome.pacer.computation_ns[paced],
+                                  outcome.pacer.lateness_ns[paced], outcome.realtime,
+                                  folder / FIGURE_NAME)
+            summary["realtime"] = {**outcome.realtime.to_dict(), "figure": FIGURE_NAME}
         result.series.write_csv(folder / "timeseries.csv")
         if analysis is not None:
             figures = write_run_figures(

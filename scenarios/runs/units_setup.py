@@ -5,7 +5,8 @@ from the model and the scenario; a scenario's explicit ``parameters`` come last.
 Names are the system description's and go through the unit's variable mapping, so
 a replacement FMU with other names receives the same values. An FMU that is
 missing, not FMI 2.0 or not co-simulation is refused with one line naming the
-scenario field.
+scenario field; so is a unit over UDP (``udp = "host:port"``, an external
+controller) whose address cannot be resolved or connected to.
 
 What the master sets is computed in one place, :func:`unit_parameter_values` (the
 role's values, then the explicit ones, by the FMU's own names) and
@@ -17,10 +18,12 @@ from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from fmus.amb_unit import AMBUnit, amb_parameter_values
 from fmus.controller_unit import ControllerUnit
@@ -28,13 +31,16 @@ from fmus.dual_rotor_unit import DualRotorUnit, rotor_unbalance
 from fmus.model_data.model import MSDSModel
 from fmus.model_data.records import ModelFileError
 from fmus.ports import CoSimUnit
+from scenarios.cosim.native_loop import operation_values
 from scenarios.cosim.system_description import SystemDescription, UnitSpec
+from scenarios.cosim.udp_controller import UDPControllerHandle
 from scenarios.cosim.unit_handles import FMUHandle, NativeHandle, UnitHandle, VariableInfo
 from scenarios.runs.scenario_file import Scenario
 
-__all__ = ["OperationSignalSettings", "build_needed_fmus", "check_fmu_files", "close_all",
-           "fmu_variables", "open_units", "operation_signal_settings", "operation_signals",
-           "role_parameters", "start_speeds", "unit_fmus", "unit_parameter_values"]
+__all__ = ["OperationSignalSettings", "build_needed_fmus", "check_fmu_files",
+           "check_udp_addresses", "close_all", "fmu_variables", "open_units",
+           "operation_signal_settings", "operation_signals", "role_parameters",
+           "start_speeds", "unit_fmus", "unit_parameter_values"]
 
 _NATIVE: dict[str, type[CoSimUnit]] = {
     "DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit,
@@ -134,27 +140,29 @@ def operation_signal_settings(scenario: Scenario, model: MSDSModel) -> Operation
                                    load.ramp_time_s)
 
 
-def operation_signals(scenario: Scenario, model: MSDSModel) -> Callable[[float, Any], None]:
-    """The signal source: omega_inner(t), omega_outer(t) (rad/s), load_force(t) (N)."""
-    from rotor_fe.loads import half_cosine_ramp
+class OperationSignals:
+    """The signal source: omega_inner(t), omega_outer(t) (rad/s), load_force(t) (N).
 
-    s = operation_signal_settings(scenario, model)
-    w0, ratio = s.omega_inner_rad_s, s.speed_ratio
-    w1, ta, tr = s.run_up_to_rad_s, s.run_up_start_s, s.run_up_time_s
-    force, load_start, ramp = s.load_force_n, s.load_start_s, s.load_ramp_time_s
+    Called as ``signals(t, out)``; :attr:`params` are the compiled
+    :func:`scenarios.cosim.native_loop.operation_values`'s, which both the master's
+    loops evaluate.
+    """
 
-    def signals(t: float, out) -> None:
-        if w1 is None or t <= ta:
-            wi = w0
-        elif t >= ta + tr:
-            wi = w1
-        else:
-            wi = w0 + (w1 - w0) * (t - ta) / tr
-        out[0] = wi
-        out[1] = ratio * wi
-        out[2] = force * half_cosine_ramp(t, load_start, ramp)
+    def __init__(self, settings: OperationSignalSettings) -> None:
+        s = settings
+        run_up = s.run_up_to_rad_s is not None
+        self.params = np.array([s.omega_inner_rad_s, s.speed_ratio, 1.0 if run_up else 0.0,
+                                s.run_up_to_rad_s if run_up else 0.0, s.run_up_start_s,
+                                s.run_up_time_s, s.load_force_n, s.load_start_s,
+                                s.load_ramp_time_s])
 
-    return signals
+    def __call__(self, t: float, out: Any) -> None:
+        operation_values(t, self.params, out)
+
+
+def operation_signals(scenario: Scenario, model: MSDSModel) -> OperationSignals:
+    """The scenario's signal source (:class:`OperationSignals`)."""
+    return OperationSignals(operation_signal_settings(scenario, model))
 
 
 def _check_fmu(spec: UnitSpec, path: Path, where: str) -> Any:
@@ -197,7 +205,7 @@ def build_needed_fmus(system: SystemDescription, backend: str,
     from fmus.build import build_fmus, default_dest
 
     folder = (default_dest() if fmu_dir is None else Path(fmu_dir)).resolve()
-    external = [Path(s.fmu).parent for s in system.units.values() if not s.builtin]
+    external = [Path(s.fmu).parent for s in system.units.values() if s.fmu_file]
     if backend == "fmu" or folder in external:
         build_fmus(fmu_dir)
 
@@ -212,8 +220,27 @@ def check_fmu_files(system: SystemDescription, scenario: Scenario) -> None:
     """
     scenario_name = Path(scenario.source).name
     for name, spec in system.units.items():
-        if not spec.builtin:
+        if spec.fmu_file:
             _check_fmu(spec, Path(spec.fmu), f"{scenario_name}: units.{name}")
+
+
+def _udp_handle(spec: UnitSpec, where: str, capacity: int) -> UDPControllerHandle:
+    """The handle of a unit over UDP; a bad address is one line naming ``<where>.udp``."""
+    assert spec.udp is not None
+    try:
+        return UDPControllerHandle(spec.name, spec.udp, capacity)
+    except OSError as exc:
+        raise ModelFileError(f"{where}.udp: cannot resolve or connect to {spec.udp.address!r}: "
+                             f"{exc.strerror or exc}") from None
+
+
+def check_udp_addresses(system: SystemDescription, scenario: Scenario) -> None:
+    """Open and close the socket of every unit over UDP before anything runs or is
+    written: :class:`ModelFileError` naming ``units.<name>.udp`` if it cannot be."""
+    scenario_name = Path(scenario.source).name
+    for name, spec in system.units.items():
+        if spec.udp is not None:
+            _udp_handle(spec, f"{scenario_name}: units.{name}", 1).close()
 
 
 def fmu_variables(model_description: Any) -> dict[str, VariableInfo]:
@@ -295,6 +322,11 @@ def unit_fmus(system: SystemDescription, scenario: Scenario,
     def built_here(spec: UnitSpec) -> bool:
         return spec.builtin or Path(spec.fmu).resolve().parent == folder
 
+    for name, spec in system.units.items():
+        if spec.udp is not None:
+            raise ModelFileError(f"{scenario_name}: units.{name}.udp: an external controller "
+                                 "over UDP is no FMU (give the unit an fmu)")
+
     found: dict[str, tuple[Path, Any]] = {}
 
     def check(names: list[str], paths: dict[str, Path]) -> None:
@@ -322,7 +354,7 @@ def open_units(system: SystemDescription, scenario: Scenario, model: MSDSModel, 
         With the scenario's unit replacements applied.
     backend : {"fmu", "native"}
         ``native`` runs built-in units in process; a replaced (external) FMU always
-        runs as an FMU.
+        runs as an FMU, a unit over UDP always over UDP.
     fmu_dir : Path, optional
         Where the built-in FMUs are built (default ``build/fmus``).
     """
@@ -332,8 +364,10 @@ def open_units(system: SystemDescription, scenario: Scenario, model: MSDSModel, 
     try:
         for name, spec in system.units.items():
             where = f"{scenario_name}: units.{name}"
-            if spec.builtin and backend == "native":
-                handle: UnitHandle = NativeHandle(name, _NATIVE[spec.fmu]())
+            if spec.udp is not None:
+                handle: UnitHandle = _udp_handle(spec, where, scenario.simulation.n_steps)
+            elif spec.builtin and backend == "native":
+                handle = NativeHandle(name, _NATIVE[spec.fmu]())
             else:
                 if spec.builtin:
                     if paths is None:

@@ -81,7 +81,6 @@ def write_plan(scenario, amb_model: str, fmu_dir: Path, folder: Path):
         cosim = CoSimulation(system, handles, operation_signals(scenario, model), settings)
         names = list(system.units)
         index = {name: k for k, name in enumerate(names)}
-        owner = {id(port): name for name, port in cosim.outputs.items()}
         lines = [f"step {settings.step_s!r}", f"steps {settings.n_steps}", "start 0.0"]
         for name in names:
             path = fmu_dir / f"{system.units[name].fmu}.fmu"
@@ -98,13 +97,9 @@ def write_plan(scenario, amb_model: str, fmu_dir: Path, folder: Path):
                     kind = {"Real": "R", "Integer": "I", "Boolean": "B"}[info.kind]
                     text = repr(float(value)) if kind == "R" else str(int(value))
                     lines.append(f"param {index[name]} {kind} {info.value_reference} {text}")
-            sources = [None] * cosim.inputs[name].n
-            for route in cosim.routes[name]:
-                src = owner[id(route.source)]
-                for s, d in zip(route.src, route.dst, strict=True):
-                    sources[d] = (-1 if src == "operation" else index[src], int(s))
-            for vr, (src, k) in zip(cosim.inputs[name].vr, sources, strict=True):
-                lines.append(f"input {index[name]} {vr} {src} {k}")
+            for vr, (src, k) in zip(cosim.inputs[name].vr, cosim.sources[name], strict=True):
+                lines.append(f"input {index[name]} {vr} {-1 if src == 'operation' else index[src]}"
+                             f" {k}")
             lines += [f"output {index[name]} {vr}" for vr in cosim.outputs[name].vr]
         lines.append("order " + " ".join(str(index[n]) for n in settings.order))
         plan = folder / "plan.txt"

@@ -15,6 +15,7 @@ import shutil
 import subprocess
 import sys
 import textwrap
+import zipfile
 
 import numpy as np
 import pytest
@@ -225,17 +226,28 @@ _SELF_CONTAINED = textwrap.dedent("""
 
 
 def test_fmu_runs_its_own_copy_of_the_packages(built_fmus, tmp_path):
-    """In a fresh process the FMU imports the packages from its resources folder, even
-    after another FMU imported them from a folder deleted since."""
+    """In a fresh process the FMUs import the packages they ship, from their stable
+    copies (a folder per content digest, where numba caches the compiled kernels), not
+    the project's, even after the first FMU's extracted folder was deleted: modules both
+    ship come from the FMU loaded first, the AMB's own from its copy."""
+    cache = tmp_path / "cache"
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["MSDS_FMU_CACHE"] = str(cache)
     out = subprocess.run(
         [sys.executable, "-c", _SELF_CONTAINED, str(built_fmus["Controller"]),
          str(built_fmus["AMB"])], cwd=tmp_path, env=env, capture_output=True, text=True,
         timeout=120, check=True)
     report = json.loads(out.stdout.strip().splitlines()[-1])
-    resources = os.path.realpath(os.path.join(report["unzipdir"], "resources"))
+    with zipfile.ZipFile(built_fmus["AMB"]) as archive:
+        digest = archive.read("resources/msds_packages.sha256").decode().strip()
+    root = os.path.realpath(cache)
     for name, path in report["files"].items():
-        assert os.path.realpath(path).startswith(resources + os.sep), (name, path)
+        if name == "pythonfmu":
+            continue  # the host's own (imported before the FMU's) or the FMU's
+        assert os.path.realpath(path).startswith(root + os.sep), (name, path)
+    amb_copy = os.path.realpath(cache / digest)
+    for name in ("amb_nmcm", "fmus.model_data.amb_section"):
+        assert os.path.realpath(report["files"][name]).startswith(amb_copy + os.sep), name
     fx = make_force_law(load_model().amb).forces(2e-4, 0.0, 0.0, 0.0)[0]
     assert report["fx"] == pytest.approx(fx, rel=1e-12)
 

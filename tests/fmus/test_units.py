@@ -40,7 +40,7 @@ def test_rotor_unit_is_the_stepper(reference_model, reference_system):
         expected = stepper.advance(forces, 200.0, 240.0)
     got = np.array([unit.get(f"{a}_{p}") for p in PROBES for a in "xy"])
     assert np.array_equal(got, expected)
-    assert unit.get("angle_inner") == stepper.inner.angle_rad
+    assert unit.get("angle_inner") == stepper.angles_rad[0]
 
 
 def test_rotor_unit_substeps_match_a_finer_stepper(reference_model, reference_system):

@@ -63,6 +63,37 @@ def test_fmu_backend_gives_the_native_numbers(fmu_dir, amb_model):
     assert k_fmu == k_native
 
 
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_the_c_exchange_is_the_python_loop_bit_for_bit(fmu_dir, coupling):
+    """All units FMUs: the master's exchange in C (scenarios/cosim/fmi_exchange.c) and
+    its Python loop make the same FMI calls on the same values."""
+    from scenarios.cosim.fmi_exchange import exchange_library
+    from scenarios.cosim.master import CoSimulation
+    from scenarios.runs.run import master_settings
+    from scenarios.runs.units_setup import close_all, open_units, operation_signals
+
+    assert exchange_library() is not None  # gcc is there: CI would not test it otherwise
+    sc = scenario_from(amb_models=["nmcm"], stop_time_s=0.05, coupling=coupling,
+                       load={"force_n": 200.0, "ramp_time_s": 0.02})
+    model, system = prepare(sc)
+    results = []
+    for use_c in (True, False):
+        handles = open_units(system, sc, model, "nmcm", "fmu", fmu_dir)
+        try:
+            cosim = CoSimulation(system, handles, operation_signals(sc, model),
+                                 master_settings(sc, model))
+            assert cosim._exchange is not None
+            if not use_c:
+                cosim._exchange = None
+            results.append(cosim.run())
+        finally:
+            close_all(handles)
+    c, python = results
+    assert c.verdict == python.verdict
+    assert c.steps == python.steps == 500
+    assert np.array_equal(c.series.values, python.series.values)
+
+
 def test_controller_swapped_for_a_vendor_fmu_through_the_name_mapping(fmu_dir, fixture_fmus):
     """Another FMU with other variable names replaces the controller via the scenario's
     mapping; the run is the built-in controller's to 1e-12."""
@@ -90,8 +121,9 @@ def test_a_mapping_naming_a_missing_variable_lists_what_the_fmu_has(fmu_dir, fix
     (2, "failed", 0.01, r"^unit 'controller': fmi2DoStep returned fatal at t = 0\.01 s: .*"
                         r"FaultyController: failing on purpose"),
 ])
+@pytest.mark.parametrize("backend", ["native", "fmu"])  # the Python loop, the C exchange
 def test_a_failing_fmu_stops_the_run_naming_unit_variable_and_time(
-        fmu_dir, fixture_fmus, mode, status, stop_s, text):
+        fmu_dir, fixture_fmus, mode, status, stop_s, text, backend):
     """A NaN output or an FMU error ends the run; the record up to then is kept, the
     instance is freed and its extracted folder removed."""
     import tempfile
@@ -100,7 +132,7 @@ def test_a_failing_fmu_stops_the_run_naming_unit_variable_and_time(
                              "parameters": {"fail_at": 0.01, "mode": mode}}}
     sc = scenario_from(stop_time_s=0.05, units=faulty)
     before = set(Path(tempfile.gettempdir()).iterdir())
-    result, _ = _run(sc, "native", fmu_dir)
+    result, _ = _run(sc, backend, fmu_dir)
     assert result.verdict.status == status
     assert re.search(text, result.verdict.message) is not None
     assert "\n" not in result.verdict.message

@@ -1,0 +1,153 @@
+r"""The Newmark-beta step in factorised form, compiled: cheap to step and to rebuild.
+
+:class:`~rotor_fe.newmark.NewmarkIntegrator` steps with the explicit operator
+``x_{n+1} = Phi x_n + Gamma f`` (fast in numpy at 36 DOFs, but ~12 n^2 flops a step and
+an inverse plus two n^3 products, 0.2-0.4 ms, to rebuild). In compiled code the
+textbook form is cheaper on both counts:
+
+.. math::
+
+    \tilde q = q_n + h v_n + h^2 (\tfrac12 - \beta) a_n, \qquad
+    \tilde v = v_n + h (1 - \gamma) a_n,
+
+    (M + \gamma h D + \beta h^2 K)\, a_{n+1} = f_{n+1} - D \tilde v - K \tilde q,
+
+    q_{n+1} = \tilde q + \beta h^2 a_{n+1}, \qquad v_{n+1} = \tilde v + \gamma h a_{n+1},
+
+with the effective matrix kept as its LU factors (partial pivoting): ~4 n^2 flops a
+step, and a rebuild at a new speed, ``D = C + omega_i G_i + omega_o G_o`` and one LU,
+~n^3/3 flops (~10 us at 36 DOFs): the rotor's run-up costs no more per step than its
+constant speed does. The same scheme as the integrator, so the same numbers to
+round-off.
+
+Arrays (prepared by :func:`operator_arrays`): ``mats`` of shape (7, n, n) holds
+M, C, G_inner, G_outer, K, D, LU; ``piv`` (n,) the pivot rows; ``state`` (7,) holds
+h (s), gamma, beta, the two speeds D was built for (rad/s), the speed tolerance
+(rad/s) and the number of factorisations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+__all__ = ["BUILT_INNER", "BUILT_OUTER", "FACTORISATIONS", "TOLERANCE", "factor_operator",
+           "newmark_lu_step", "operator_arrays", "update_operator"]
+
+_M, _C, _GI, _GO, _K, _D, _LU = range(7)
+_H, _GAMMA, _BETA = 0, 1, 2
+#: Indices into the ``state`` array.
+BUILT_INNER, BUILT_OUTER, TOLERANCE, FACTORISATIONS = 3, 4, 5, 6
+
+
+def operator_arrays(M: NDArray, C: NDArray, G_inner: NDArray, G_outer: NDArray, K: NDArray,
+                    step_s: float, gamma: float, beta: float, omega_inner_rad_s: float,
+                    omega_outer_rad_s: float, speed_tolerance_rad_s: float
+                    ) -> tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.float64]]:
+    """``(mats, piv, state)`` factorised at the given speeds (see module doc).
+
+    Parameters
+    ----------
+    M, C, G_inner, G_outer, K : ndarray (n, n)
+        Mass (kg...), damping (N s/m...), the two gyroscopic matrices per rad/s, and the
+        stiffness (N/m...; with any implicitly coupled bearing stiffness included).
+    step_s : float
+        Step h (s).
+    gamma, beta : float
+        Newmark parameters.
+    omega_inner_rad_s, omega_outer_rad_s : float
+        Speeds of the first factorisation (rad/s).
+    speed_tolerance_rad_s : float
+        Refactorise when a speed moves more than this from the built one (rad/s).
+    """
+    n = M.shape[0]
+    mats = np.zeros((7, n, n))
+    for k, mat in enumerate((M, C, G_inner, G_outer, K)):
+        mats[k] = mat
+    piv = np.zeros(n, np.intp)
+    state = np.array([step_s, gamma, beta, 0.0, 0.0, speed_tolerance_rad_s, 0.0])
+    factor_operator(mats, piv, state, float(omega_inner_rad_s), float(omega_outer_rad_s))
+    return mats, piv, state
+
+
+@njit(cache=True)
+def factor_operator(mats: NDArray[np.float64], piv: NDArray[np.intp],
+                    state: NDArray[np.float64], wi: float, wo: float) -> None:
+    """Build D at (wi, wo) (rad/s) and the LU factors of ``M + gamma h D + beta h^2 K``
+    in place (Doolittle with partial pivoting, the factors in ``mats[6]``)."""
+    h, g, b = state[_H], state[_GAMMA], state[_BETA]
+    n = piv.size
+    D, A = mats[_D], mats[_LU]
+    gh, bhh = g * h, b * h * h
+    for i in range(n):
+        for j in range(n):
+            D[i, j] = mats[_C, i, j] + wi * mats[_GI, i, j] + wo * mats[_GO, i, j]
+            A[i, j] = mats[_M, i, j] + gh * D[i, j] + bhh * mats[_K, i, j]
+    for k in range(n):
+        p, big = k, abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > big:
+                p, big = i, abs(A[i, k])
+        piv[k] = p
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+        inv = 1.0 / A[k, k]
+        for i in range(k + 1, n):
+            A[i, k] *= inv
+            lik = A[i, k]
+            if lik != 0.0:
+                for j in range(k + 1, n):
+                    A[i, j] -= lik * A[k, j]
+    state[BUILT_INNER], state[BUILT_OUTER] = wi, wo
+    state[FACTORISATIONS] += 1.0
+
+
+@njit(cache=True)
+def update_operator(mats: NDArray[np.float64], piv: NDArray[np.intp],
+                    state: NDArray[np.float64], wi: float, wo: float) -> None:
+    """Refactorise if a speed moved more than the tolerance from the built one."""
+    tol = state[TOLERANCE]
+    if abs(wi - state[BUILT_INNER]) > tol or abs(wo - state[BUILT_OUTER]) > tol:
+        factor_operator(mats, piv, state, wi, wo)
+
+
+@njit(cache=True)
+def newmark_lu_step(x: NDArray[np.float64], f: NDArray[np.float64],
+                    work: NDArray[np.float64], mats: NDArray[np.float64],
+                    piv: NDArray[np.intp], state: NDArray[np.float64]) -> None:
+    """One step in place: ``x = [q, v, a]`` (3n,), force f_{n+1} (n,); ``work`` (3n,)."""
+    h, g, b = state[_H], state[_GAMMA], state[_BETA]
+    n = f.size
+    cq, cv = h * h * (0.5 - b), h * (1.0 - g)
+    for i in range(n):  # work = [q~, v~, rhs]
+        work[i] = x[i] + h * x[n + i] + cq * x[2 * n + i]
+        work[n + i] = x[n + i] + cv * x[2 * n + i]
+    D, K, A = mats[_D], mats[_K], mats[_LU]
+    for i in range(n):
+        r = f[i]
+        for j in range(n):
+            r -= D[i, j] * work[n + j] + K[i, j] * work[j]
+        work[2 * n + i] = r
+    rhs = work[2 * n:]
+    for k in range(n):  # the row swaps, then L y = P r, then U a = y
+        p = piv[k]
+        if p != k:
+            rhs[k], rhs[p] = rhs[p], rhs[k]
+    for i in range(n):
+        s = rhs[i]
+        for j in range(i):
+            s -= A[i, j] * rhs[j]
+        rhs[i] = s
+    for i in range(n - 1, -1, -1):
+        s = rhs[i]
+        for j in range(i + 1, n):
+            s -= A[i, j] * rhs[j]
+        rhs[i] = s / A[i, i]
+    bhh, gh = b * h * h, g * h
+    for i in range(n):
+        a = rhs[i]
+        x[i] = work[i] + bhh * a
+        x[n + i] = work[n + i] + gh * a
+        x[2 * n + i] = a

@@ -1,0 +1,96 @@
+"""One step of :class:`~rotor_fe.transient.DualRotorStepper` as one compiled call.
+
+:func:`advance_step` does what :meth:`DualRotorStepper.advance` does with the Python
+objects (the rotor angles of :class:`~rotor_fe.transient.RotorAngle`, the unbalance
+force of :meth:`RotorSystem.unbalance_force`, the AMB and load forces, the Newmark
+step, the output displacements) with no allocation: the hot path of the rotor unit.
+The Newmark step is the factorised form of :mod:`rotor_fe.newmark_lu` (refactorised in
+the call when a speed leaves the tolerance), the same scheme as the reference path's
+explicit operator, so the same numbers to round-off. Arrays are prepared once by the stepper.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from rotor_fe.newmark_lu import newmark_lu_step, update_operator
+
+__all__ = ["ANGLE_STATE_SIZE", "advance_step", "angle_state", "rotor_angle_advance"]
+
+_TWO_PI = 2.0 * math.pi
+#: Per rotor: anchor angle (rad), speed (rad/s), angular acceleration (rad/s^2),
+#: angle (rad), anchor step.
+ANGLE_STATE_SIZE = 5
+_ANCHOR, _OMEGA, _ALPHA, _ANGLE, _STEP = range(5)
+
+
+def angle_state(anchor_angle_rad: float, omega_rad_s: float, alpha_rad_s2: float,
+                angle_rad: float, anchor_step: int) -> NDArray[np.float64]:
+    """A rotor angle's state for :func:`rotor_angle_advance`."""
+    return np.array([anchor_angle_rad, omega_rad_s, alpha_rad_s2, angle_rad,
+                     float(anchor_step)])
+
+
+@njit(cache=True)
+def rotor_angle_advance(a: NDArray[np.float64], step: int, omega: float, h: float) -> float:
+    """:meth:`rotor_fe.transient.RotorAngle.advance` on the state array ``a``."""
+    if omega != a[_OMEGA]:
+        a[_ANCHOR] = np.fmod(a[_ANGLE] + 0.5 * h * (a[_OMEGA] + omega), _TWO_PI)
+        a[_STEP] = float(step)
+        a[_ALPHA] = (omega - a[_OMEGA]) / h
+        a[_OMEGA] = omega
+        a[_ANGLE] = a[_ANCHOR]
+    else:
+        a[_ALPHA] = 0.0
+        n = step - int(a[_STEP])
+        if n >= 100_000:
+            a[_ANCHOR] = np.fmod(a[_ANCHOR] + omega * n * h, _TWO_PI)
+            a[_STEP] = float(step)
+            n = 0
+        a[_ANGLE] = a[_ANCHOR] + omega * n * h
+    return a[_ANGLE]
+
+
+@njit(cache=True)
+def advance_step(x: NDArray[np.float64], mats: NDArray[np.float64], piv: NDArray[np.intp],
+                 op_state: NDArray[np.float64], f: NDArray[np.float64],
+                 work: NDArray[np.float64], step: int, h: float,
+                 inner: NDArray[np.float64], outer: NDArray[np.float64], wi: float,
+                 wo: float, unb_dx: NDArray[np.intp], unb_dy: NDArray[np.intp],
+                 unb_me: NDArray[np.float64], unb_outer: NDArray[np.bool_],
+                 unb_phase: NDArray[np.float64], amb_dofs: NDArray[np.intp],
+                 amb_forces: NDArray[np.float64], load_dofs: NDArray[np.intp],
+                 load_forces: NDArray[np.float64], out_dofs: NDArray[np.intp],
+                 out: NDArray[np.float64]) -> None:
+    """One Newmark step of the dual rotor, in place (``x`` is [q, v, a]).
+
+    ``mats, piv, op_state``: the factorised operator of :mod:`rotor_fe.newmark_lu`,
+    refactorised here when a speed left its tolerance; ``work`` (3n,) scratch;
+    ``step`` is the step's number (the integrator's count + 1); ``inner``/``outer``
+    the angle states; ``unb_*`` the unbalances (DOFs, m e in kg m, on the outer rotor?,
+    phase in rad); ``amb_forces`` (N) act at ``amb_dofs``, ``load_forces`` (N) at
+    ``load_dofs`` (empty = no load); ``out`` receives ``q[out_dofs]``.
+    """
+    update_operator(mats, piv, op_state, wi, wo)
+    phi_i = rotor_angle_advance(inner, step, wi, h)
+    phi_o = rotor_angle_advance(outer, step, wo, h)
+    f[:] = 0.0
+    for k in range(unb_me.size):
+        if unb_outer[k]:
+            phi, w, a = phi_o + unb_phase[k], wo, outer[_ALPHA]
+        else:
+            phi, w, a = phi_i + unb_phase[k], wi, inner[_ALPHA]
+        c, s = math.cos(phi), math.sin(phi)
+        f[unb_dx[k]] += unb_me[k] * (w * w * c + a * s)
+        f[unb_dy[k]] += unb_me[k] * (w * w * s - a * c)
+    for k in range(amb_dofs.size):
+        f[amb_dofs[k]] += amb_forces[k]
+    for k in range(load_dofs.size):
+        f[load_dofs[k]] += load_forces[k]
+    newmark_lu_step(x, f, work, mats, piv, op_state)
+    for k in range(out_dofs.size):
+        out[k] = x[out_dofs[k]]
