@@ -35,6 +35,7 @@ imported by another FMU from a folder deleted since.
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 import sys
 from collections.abc import Callable
@@ -117,6 +118,7 @@ class UnitSlave(Fmi2Slave):
         self.unit = self.unit_class()
         self.start_time_s = 0.0
         self._initialised = False
+        self._step_end_s: float | None = None  # end of the last step (s)
         self.author = AUTHOR
         self.license = LICENSE
         self.version = package_version()
@@ -224,6 +226,7 @@ class UnitSlave(Fmi2Slave):
         call per value)."""
         idx = self._indices(vrs, self._real_ok, self._get_cache)
         if idx is None:
+            self._check_references(vrs, "fmi2GetReal")
             return super().get_real(vrs)  # its message for a non-Real reference
         return self.unit.real[idx].tolist()
 
@@ -232,16 +235,26 @@ class UnitSlave(Fmi2Slave):
         initialisation) and refusals go through the per-variable setters."""
         idx = self._indices(vrs, self._input_ok, self._set_cache)
         if idx is None:
+            self._check_references(vrs, "fmi2SetReal")
             return super().set_real(vrs, values)
         array = np.asarray(values, dtype=float)
         if not np.isfinite(array).all():
             k = int(np.flatnonzero(~np.isfinite(array))[0])
             port = self.unit.ports[int(idx[k])]
             self._fail(UnitError(f"{type(self).__name__}: input {port.name} must be finite, "
-                                 f"got {array[k]!r}"))
+                                 f"got {float(array[k])!r}"))
         self.unit.real[idx] = array
         return None
 
+
+    def _check_references(self, vrs: list[int], function: str) -> None:
+        """fmi2Error naming the first value reference this FMU does not have."""
+        count = len(self.unit.ports)
+        for vr in vrs:
+            if not 0 <= vr < count:
+                self._fail(UnitParameterError(
+                    f"{type(self).__name__}: {function}: unknown value reference {vr} "
+                    f"(this FMU's are 0 ... {count - 1})"))
 
     def _fail(self, exc: BaseException) -> NoReturn:
         """Raise ``exc`` as :class:`UnitError`: pythonfmu returns fmi2Fatal, logs the text.
@@ -275,11 +288,26 @@ class UnitSlave(Fmi2Slave):
         self._initialised = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        """Advance the unit from ``current_time`` by ``step_size`` (s)."""
+        """Advance the unit from ``current_time`` by ``step_size`` (s).
+
+        Refused (fmi2Error, the reason logged): a step that is not a finite number > 0,
+        and a communication point before the end of the previous step (time going
+        backwards; FMI 2.0 allows it only through a saved FMU state, not offered).
+        """
+        name = type(self).__name__
+        if not (math.isfinite(step_size) and step_size > 0.0):
+            self._fail(UnitParameterError(f"{name}: doStep: communicationStepSize must be a "
+                                          f"finite number > 0 s, got {step_size!r}"))
+        end = self._step_end_s
+        if end is not None and current_time < end - 1e-9 * max(abs(end), step_size):
+            self._fail(UnitParameterError(
+                f"{name}: doStep: currentCommunicationPoint {current_time!r} s is before the "
+                f"end of the previous step, {end!r} s: time cannot go backwards"))
         try:
             self.unit.do_step(current_time, step_size)
         except Exception as exc:
             self._fail(exc)
+        self._step_end_s = current_time + step_size
         return True
 
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:

@@ -156,6 +156,16 @@ def read_toml(path: Path, what: str) -> dict[str, Any]:
             return tomllib.load(fh)
     except FileNotFoundError:
         raise ModelFileError(f"{path}: {what} not found") from None
+    except IsADirectoryError:
+        raise ModelFileError(f"{path}: is a directory; expected a {what} (.toml)") from None
+    except PermissionError:
+        raise ModelFileError(f"{path}: cannot read the {what}: permission denied") from None
+    except OSError as exc:
+        raise ModelFileError(f"{path}: cannot read the {what}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ModelFileError(f"{path}: not UTF-8 text at byte {exc.start} "
+                             f"({exc.object[exc.start:exc.start + 1]!r}); a {what} is UTF-8 "
+                             "TOML") from None
     except tomllib.TOMLDecodeError as exc:
         raise ModelFileError(f"{path}: not valid TOML: {exc}") from None
 

@@ -15,7 +15,7 @@ Each ``plot_*`` function writes one PNG and returns its path;
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -311,32 +311,44 @@ def plot_force_current(series: TimeSeries, path: str | Path,
 
 def write_run_figures(series: TimeSeries, analysis: RunAnalysis, out_dir: str | Path,
                       capacity_curves: BearingCapacityCurves | None = None,
-                      clearance_m: float | None = None, current_limit_a: float = 3.0
-                      ) -> list[Path]:
+                      clearance_m: float | None = None, current_limit_a: float = 3.0,
+                      skipped: dict[str, str] | None = None) -> list[Path]:
     """All figures of a run into ``out_dir`` (fixed names, see the module docstring).
 
     A figure with nothing to draw (disk 1, the AMB 1 vertical current, or the AMB
-    forces and currents with no capacity curves not recorded) is left out; the paths
-    written are returned.
+    forces and currents with no capacity curves not recorded) is left out. A figure
+    that cannot be drawn (e.g. a diverged run's non-finite values) is skipped, its
+    one-line reason put into ``skipped`` (file name -> reason) if given. Returns the
+    paths written.
     """
     out = Path(out_dir)
     steady = analysis.steady
-    paths = []
+    paths: list[Path] = []
+    skipped = {} if skipped is None else skipped
+
+    def draw(name: str, plot: Callable[[Path], Path]) -> None:
+        try:
+            paths.append(plot(out / name))
+        except (ValueError, FloatingPointError, OverflowError, RuntimeError) as exc:
+            (out / name).unlink(missing_ok=True)
+            first = str(exc).splitlines()[0] if str(exc) else ""
+            skipped[name] = f"{type(exc).__name__}: {first}"
+
     disk1 = ("rotor.x_disk1", "rotor.y_disk1")
     if all(series.has(n) for n in disk1):
-        paths.append(plot_time_history(series, "disk1", out / "disk1_time_history.png", steady))
-    paths.append(plot_orbits(series, out / "orbits.png", steady.fit_start_s, clearance_m))
+        draw("disk1_time_history.png", lambda p: plot_time_history(series, "disk1", p, steady))
+    draw("orbits.png", lambda p: plot_orbits(series, p, steady.fit_start_s, clearance_m))
     if all(series.has(n) for n in disk1):
         fits = analysis.fits.get(disk1[0]), analysis.fits.get(disk1[1])
-        paths.append(plot_spectrum(series, "disk1", out / "disk1_spectrum.png",
-                                   None if None in fits else fits, analysis.f_inner_hz,
-                                   analysis.f_outer_hz, steady.fit_start_s))
+        draw("disk1_spectrum.png", lambda p: plot_spectrum(
+            series, "disk1", p, None if None in fits else fits, analysis.f_inner_hz,
+            analysis.f_outer_hz, steady.fit_start_s))
     if series.has("controller.i_y_amb1"):
-        paths.append(plot_current(series, out / "amb1_vertical_current.png",
-                                  "controller.i_y_amb1", current_limit_a))
+        draw("amb1_vertical_current.png", lambda p: plot_current(
+            series, p, "controller.i_y_amb1", current_limit_a))
     ambs = ("amb1", "amb2", "amb3")
     if capacity_curves is not None or any(
             series.has(f"controller.i_y_{a}") and series.has(f"{a}.fy") for a in ambs):
-        paths.append(plot_force_current(series, out / "force_current.png", capacity_curves,
-                                        ambs, steady.fit_start_s))
+        draw("force_current.png", lambda p: plot_force_current(
+            series, p, capacity_curves, ambs, steady.fit_start_s))
     return paths

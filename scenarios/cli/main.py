@@ -107,6 +107,8 @@ def _modes(args: argparse.Namespace) -> int:
     result = modal_analysis(assemble(model.rotor), 0.0, model.operation.speed_ratio,
                             args.support_stiffness, args.support_damping)
     rows = list(zip(result.frequencies_hz, result.damping_ratios, result.whirl, strict=True))
+    if args.count < 1:
+        raise ValueError(f"--count {args.count}: expected a number of modes >= 1")
     rows = rows[: args.count]
     if args.json:
         print(json.dumps([{"frequency_hz": float(f), "damping_ratio": float(z), "whirl": w}
@@ -150,13 +152,15 @@ def _physics(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from scenarios.runs.interruption import StopRequest
     from scenarios.runs.run import run_scenario
     from scenarios.runs.scenario_file import load_scenario
 
     scenario = load_scenario(args.scenario)
     out = args.out or Path("out") / scenario.info.name
-    runs = run_scenario(scenario, out, args.backend, show_progress=not args.no_progress,
-                        realtime=args.realtime)
+    with StopRequest().handling_signals() as stop:
+        runs = run_scenario(scenario, out, args.backend, show_progress=not args.no_progress,
+                            realtime=args.realtime, stop=stop)
     status = 0
     for run in runs:
         s = run.summary
@@ -176,12 +180,21 @@ def _run(args: argparse.Namespace) -> int:
                   f"f_o {disk1.get('x_fo_m', float('nan')):.3e} m; "
                   f"y f_i {disk1.get('y_fi_m', float('nan')):.3e} m, "
                   f"f_o {disk1.get('y_fo_m', float('nan')):.3e} m ({settled})")
+        for name, reason in s.get("figures_skipped", {}).items():
+            print(f"        warning: {name} not drawn ({reason})")
         if verdict["status"] in ("failed", "controller lost"):
             status = 1
-    print(f"wrote {out}/summary.json and, per AMB model, {out}/<model>/: timeseries.csv, "
-          "summary.json, disk1_time_history.png, orbits.png, disk1_spectrum.png, "
-          "amb1_vertical_current.png, force_current.png"
-          + (", realtime_latency.png" if args.realtime else ""))
+    for run in runs:
+        files = ", ".join(["timeseries.csv", "summary.json", *run.summary.get("figures", [])])
+        print(f"wrote {out}/{run.amb_model}/: {files}")
+    print(f"wrote {out}/summary.json ({len(runs)} of {len(scenario.info.amb_models)} AMB "
+          "models run)")
+    if stop.requested:
+        reached = runs[-1].summary["simulated_time_s"] if runs else 0.0
+        print(f"msds run: {stop.signal_name}: stopped at t = {reached:.6g} s; the recorded "
+              f"part is in {out} (verdict interrupted), the models not started were "
+              "skipped", file=sys.stderr)
+        return stop.exit_status
     return status
 
 
@@ -310,8 +323,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"msds: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("msds: interrupted; every finished point is kept in the output's points/ "
-              "folder, run the same command again to resume", file=sys.stderr)
+        if args.command in ("sweep", "paper"):
+            print("msds: interrupted; every finished point is kept in the output's points/ "
+                  "folder, run the same command again to resume", file=sys.stderr)
+        else:
+            print(f"msds {args.command}: interrupted", file=sys.stderr)
         return 130
 
 

@@ -278,7 +278,14 @@ class CoSimulation:
             if self._exchange is not None:
                 self._exchange.sync_times(t0 + state.last_step * h)
         except UnitCallError as exc:
-            state.verdict = Verdict(exc.verdict_status, exc.time_s, exc.unit, str(exc))
+            # a unit that fails on a journal beyond the clearance (an AMB at or past its
+            # gap) reports the touchdown that made it fail
+            t_end = t0 + max(state.last_step, 1) * h
+            touchdown = self._touchdown(t_end) if exc.verdict_status == "failed" else None
+            state.verdict = (Verdict(touchdown.status, touchdown.time_s, touchdown.where,
+                                     f"{touchdown.message}; then {exc}")
+                             if touchdown is not None else
+                             Verdict(exc.verdict_status, exc.time_s, exc.unit, str(exc)))
         wall = time.perf_counter() - wall0
         verdict = state.verdict or state.saturation or Verdict(
             "stable", None, "", "no touchdown, no divergence, no current held at its limit")
@@ -373,16 +380,23 @@ class CoSimulation:
                                f"{port.values[int(bad[0])]} at t = {t:.6g} s")
         return Verdict("diverged", t, "", f"outputs overflow at t = {t:.6g} s")
 
-    def _supervise(self, t: float, saturated_since: list[float]) -> Verdict | None:
-        """Verdict from the outputs at ``t`` (in :attr:`_row`), or None to go on."""
-        row = self._row
-        limit = self.settings.clearance_m
+    def _touchdown(self, t: float) -> Verdict | None:
+        """``touchdown`` if a journal in :attr:`_row` is beyond the clearance at ``t``."""
+        row, limit = self._row, self.settings.clearance_m
         for k, (ix, iy) in enumerate(self._journals, 1):
             r = math.hypot(row[ix], row[iy])
             if r > limit:
                 return Verdict("touchdown", t, f"AMB {k}",
                                f"touchdown at t = {t:.4f} s on AMB {k}: journal displacement "
                                f"{r * 1e3:.3f} mm > clearance {limit * 1e3:.3f} mm")
+        return None
+
+    def _supervise(self, t: float, saturated_since: list[float]) -> Verdict | None:
+        """Verdict from the outputs at ``t`` (in :attr:`_row`), or None to go on."""
+        row = self._row
+        touchdown = self._touchdown(t)
+        if touchdown is not None:
+            return touchdown
         at_limit = self.settings.current_limit_a * (1.0 - 1e-9)
         for k, (ix, iy) in enumerate(self._currents):
             if abs(row[ix]) < at_limit and abs(row[iy]) < at_limit:

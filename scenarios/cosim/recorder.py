@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Recorder", "TimeSeries"]
+__all__ = ["RECORD_LIMIT_BYTES", "RecordTooLargeError", "Recorder", "TimeSeries"]
 
 
 @dataclass(frozen=True)
@@ -70,6 +70,14 @@ class TimeSeries:
             writer.writerows(block.tolist())
 
 
+#: Largest record a run may keep in memory (bytes): 4 GiB.
+RECORD_LIMIT_BYTES = 4 * 2**30
+
+
+class RecordTooLargeError(ValueError):
+    """A run whose record would not fit the memory limit (refused before it starts)."""
+
+
 class Recorder:
     """Fills a :class:`TimeSeries` row by row; the buffer is allocated once.
 
@@ -84,6 +92,13 @@ class Recorder:
     def __init__(self, names: Sequence[str], units: Sequence[str], capacity: int) -> None:
         self.names = tuple(names)
         self.units = tuple(units)
+        need = 8 * capacity * (len(self.names) + 1)
+        if need > RECORD_LIMIT_BYTES:
+            raise RecordTooLargeError(
+                f"the record of {capacity} points x {len(self.names)} channels needs "
+                f"{need / 2**30:.1f} GiB, more than the {RECORD_LIMIT_BYTES / 2**30:.0f} GiB "
+                "limit; raise simulation.output_interval_s, shorten stop_time_s, or exclude "
+                "channels ([recording] exclude in the system description)")
         self._t = np.empty(capacity)
         self._values = np.empty((capacity, len(self.names)))
         self.rows = 0

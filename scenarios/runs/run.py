@@ -12,7 +12,8 @@ For each AMB model of the scenario, :func:`run_scenario` writes into
 
 and ``<out>/summary.json`` with one entry per model. A unit over UDP adds its link
 counters and round-trip times to the summary (``links``). What was computed before
-a touchdown or a failure is written too.
+a touchdown, a failure or an interruption is written too. The summaries are written
+first; the folder is replaced whole at the end (never a mix of two runs).
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ from scenarios.cosim.master import CoSimulation, MasterResult, MasterSettings
 from scenarios.cosim.realtime import RealTimePacer, RealTimeReport, RealTimeSettings, paused_gc
 from scenarios.cosim.system_description import SystemDescription, load_system
 from scenarios.cosim.udp_controller import UDPControllerHandle
+from scenarios.runs.interruption import StopRequest
+from scenarios.runs.results_folder import ResultsFolder
 from scenarios.runs.scenario_file import Scenario
 from scenarios.runs.units_setup import (
     build_needed_fmus,
@@ -115,7 +118,8 @@ class ModelOutcome:
 
 def simulate(scenario: Scenario, amb_model: str, backend: str, model: MSDSModel,
              system: SystemDescription, progress: Any = None, fmu_dir: Path | None = None,
-             realtime: RealTimeSettings | None = None) -> ModelOutcome:
+             realtime: RealTimeSettings | None = None,
+             stop: StopRequest | None = None) -> ModelOutcome:
     """Run one AMB model, paced to the wall clock if ``realtime``; the units are always
     freed.
 
@@ -124,13 +128,17 @@ def simulate(scenario: Scenario, amb_model: str, backend: str, model: MSDSModel,
     realtime : RealTimeSettings, optional
         Pace the steps (:class:`~scenarios.cosim.realtime.RealTimePacer`); the cyclic
         garbage collector is paused for the run.
+    stop : StopRequest, optional
+        A stop request (a signal) ends the run after the present step, verdict
+        ``interrupted``.
     """
     handles = open_units(system, scenario, model, amb_model, backend, fmu_dir)
     pacer = None if realtime is None else RealTimePacer(realtime, scenario.simulation.n_steps)
     try:
         cosim = CoSimulation(system, handles, operation_signals(scenario, model),
                              master_settings(scenario, model))
-        with paused_gc() if pacer is not None else contextlib.nullcontext():
+        watch = stop.watching(cosim.request_stop) if stop else contextlib.nullcontext()
+        with watch, paused_gc() if pacer is not None else contextlib.nullcontext():
             result = cosim.run(progress, pacer)
         stiffness = _stiffness(handles, system) if result.verdict.status != "failed" else {}
         links = {name: h.report() for name, h in handles.items()
@@ -200,55 +208,96 @@ def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str
 
 def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
                  show_progress: bool = True, fmu_dir: Path | None = None,
-                 realtime: bool = False) -> list[ModelRun]:
+                 realtime: bool = False, stop: StopRequest | None = None) -> list[ModelRun]:
     """Run every AMB model of a scenario and write the results (see module docstring).
 
-    ``realtime``: pace each run's steps to the wall clock at h (one run after the other).
+    The run is written aside and replaces ``out_dir`` whole at the end
+    (:class:`~scenarios.runs.results_folder.ResultsFolder`). Per model the summary is
+    written first, then the time series and the figures (a figure that cannot be
+    drawn is skipped with a warning, named in the summary's ``figures_skipped``).
+    ``realtime``: pace each run's steps to the wall clock at h (one run after the
+    other). ``stop``: a signal ends the present run after its step (verdict
+    ``interrupted``, what was computed is written) and starts no further one.
     """
-    from amb_nmcm.capacity import bearing_capacity_curves
-    from scenarios.analysis.realtime_figure import FIGURE_NAME, plot_realtime_latency
-    from scenarios.analysis.run_figures import write_run_figures
-    from scenarios.runs.progress import progress_bar
-
     backend = backend or scenario.simulation.backend
     model, system = prepare(scenario)
     build_needed_fmus(system, backend, fmu_dir)
     check_fmu_files(system, scenario)  # a bad FMU is refused before anything is written
     check_udp_addresses(system, scenario)  # and so is a bad UDP address
     pacing = RealTimeSettings(scenario.simulation.step_s) if realtime else None
-    out_dir.mkdir(parents=True, exist_ok=True)
-    curves = bearing_capacity_curves(model.amb)
-    runs = []
-    for amb_model in scenario.info.amb_models:
-        label = f"{scenario.info.name} [{amb_model}, {backend}{', real time' * realtime}]"
-        with progress_bar(scenario.simulation.n_steps, label, show_progress) as bar:
-            outcome = simulate(scenario, amb_model, backend, model, system, bar.update_to,
-                               fmu_dir, pacing)
-            bar.update_to(outcome.result.steps)
-        result = outcome.result
-        t0 = time.perf_counter()
-        summary, analysis = summarise(scenario, model, amb_model, backend, result,
-                                      outcome.stiffness)
-        folder = out_dir / amb_model
-        folder.mkdir(parents=True, exist_ok=True)
-        if outcome.links:
-            summary["links"] = outcome.links
-        if outcome.realtime is not None and outcome.pacer is not None:
-            paced = slice(len(outcome.realtime.setup_us), outcome.pacer.steps)
+    folder = ResultsFolder(out_dir)
+    runs: list[ModelRun] = []
+    try:
+        for amb_model in scenario.info.amb_models:
+            if stop is not None and stop.requested:
+                break
+            runs.append(_run_one(scenario, model, system, amb_model, backend, folder.work,
+                                 show_progress, fmu_dir, pacing, stop, runs))
+    except BaseException:
+        if not runs:
+            folder.discard()
+            raise
+        folder.commit()  # the finished models are a true record of their own
+        raise
+    folder.commit()
+    return runs
+
+
+def _run_one(scenario: Scenario, model: MSDSModel, system: SystemDescription, amb_model: str,
+             backend: str, out_dir: Path, show_progress: bool, fmu_dir: Path | None,
+             pacing: RealTimeSettings | None, stop: StopRequest | None,
+             done: list[ModelRun]) -> ModelRun:
+    """One AMB model into ``out_dir/<amb_model>``; the summaries first."""
+    from amb_nmcm.capacity import bearing_capacity_curves
+    from scenarios.analysis.realtime_figure import FIGURE_NAME, plot_realtime_latency
+    from scenarios.analysis.run_figures import write_run_figures
+    from scenarios.runs.progress import progress_bar
+
+    label = f"{scenario.info.name} [{amb_model}, {backend}{', real time' * bool(pacing)}]"
+    with progress_bar(scenario.simulation.n_steps, label, show_progress) as bar:
+        outcome = simulate(scenario, amb_model, backend, model, system, bar.update_to,
+                           fmu_dir, pacing, stop)
+        bar.update_to(outcome.result.steps)
+    result = outcome.result
+    t0 = time.perf_counter()
+    summary, analysis = summarise(scenario, model, amb_model, backend, result,
+                                  outcome.stiffness)
+    folder = out_dir / amb_model
+    folder.mkdir(parents=True, exist_ok=True)
+    if outcome.links:
+        summary["links"] = outcome.links
+    if outcome.realtime is not None:
+        summary["realtime"] = outcome.realtime.to_dict()
+    run = ModelRun(amb_model, backend, result, summary)
+    _write_summaries(folder, out_dir, [*done, run])  # before anything else
+    skipped: dict[str, str] = {}
+    if outcome.realtime is not None and outcome.pacer is not None:
+        paced = slice(len(outcome.realtime.setup_us), outcome.pacer.steps)
+        try:
             plot_realtime_latency(outcome.pacer.computation_ns[paced],
                                   outcome.pacer.lateness_ns[paced], outcome.realtime,
                                   folder / FIGURE_NAME)
-            summary["realtime"] = {**outcome.realtime.to_dict(), "figure": FIGURE_NAME}
-        result.series.write_csv(folder / "timeseries.csv")
-        if analysis is not None:
-            figures = write_run_figures(
-                result.series, analysis, folder, capacity_curves=curves,
-                clearance_m=scenario.simulation.touchdown_clearance_ratio * model.amb.air_gap_m,
-                current_limit_a=summary["controller"]["current_limit_a"])
-            summary["figures"] = [p.name for p in figures]
-        summary["postprocessing_s"] = time.perf_counter() - t0
-        (folder / "summary.json").write_text(json.dumps(summary, indent=2))
-        runs.append(ModelRun(amb_model, backend, result, summary))
+            summary["realtime"]["figure"] = FIGURE_NAME
+        except (ValueError, OverflowError) as exc:
+            skipped[FIGURE_NAME] = f"{type(exc).__name__}: {exc}"
+    result.series.write_csv(folder / "timeseries.csv")
+    figures = []
+    if analysis is not None:
+        figures = write_run_figures(
+            result.series, analysis, folder, capacity_curves=bearing_capacity_curves(model.amb),
+            clearance_m=scenario.simulation.touchdown_clearance_ratio * model.amb.air_gap_m,
+            current_limit_a=summary["controller"]["current_limit_a"], skipped=skipped)
+    summary["figures"] = [p.name for p in figures] + (
+        [FIGURE_NAME] if "figure" in summary.get("realtime", {}) else [])
+    if skipped:
+        summary["figures_skipped"] = skipped
+    summary["postprocessing_s"] = time.perf_counter() - t0
+    _write_summaries(folder, out_dir, [*done, run])
+    return run
+
+
+def _write_summaries(folder: Path, out_dir: Path, runs: list[ModelRun]) -> None:
+    """The model's ``summary.json`` and the scenario's (every model run so far)."""
+    (folder / "summary.json").write_text(json.dumps(runs[-1].summary, indent=2))
     combined = {r.amb_model: r.summary for r in runs}
     (out_dir / "summary.json").write_text(json.dumps(combined, indent=2))
-    return runs

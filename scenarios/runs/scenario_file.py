@@ -227,6 +227,15 @@ class SimulationSettings:
                              f"got {self.touchdown_clearance_ratio!r}")
         if self.rotor_substeps < 1:
             raise ValueError(f"rotor_substeps must be >= 1, got {self.rotor_substeps!r}")
+        if self.newmark_gamma < 0.5:
+            raise ValueError(f"newmark_gamma must be >= 0.5 (below it Newmark-beta is unstable), "
+                             f"got {self.newmark_gamma!r}")
+        if self.step_s > self.stop_time_s:
+            raise ValueError(f"step_s = {self.step_s!r} is longer than stop_time_s = "
+                             f"{self.stop_time_s!r}; expected step_s <= stop_time_s")
+        if self.output_interval_s > self.stop_time_s:
+            raise ValueError(f"output_interval_s = {self.output_interval_s!r} is longer than "
+                             f"stop_time_s = {self.stop_time_s!r}: nothing would be recorded")
         if len(set(self.order)) != len(self.order):
             raise ValueError(f"order names a unit twice: {self.order}")
 
@@ -276,6 +285,18 @@ _TABLES: dict[str, type] = {
 _FIELDS = {"scenario": "info"}
 
 
+def _check_finite(value: Any, where: str) -> None:
+    """A NaN or infinite number anywhere in a table is one error naming its key."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            _check_finite(item, f"{where}.{key}")
+    elif isinstance(value, list):
+        for k, item in enumerate(value):
+            _check_finite(item, f"{where}[{k}]")
+    elif isinstance(value, float) and not math.isfinite(value):
+        raise ModelFileError(f"{where}: expected a finite number, got {value!r}")
+
+
 def parse_scenario(data: dict[str, Any], source: Path) -> Scenario:
     """Build a :class:`Scenario` from parsed TOML (``source`` names it in errors)."""
     name = source.name
@@ -290,6 +311,7 @@ def parse_scenario(data: dict[str, Any], source: Path) -> Scenario:
         if key in data:
             if not isinstance(data[key], dict):
                 raise ModelFileError(f"{name}: {key}: expected a table")
+            _check_finite(data[key], f"{name}: {key}")
             kwargs[_FIELDS.get(key, key)] = build_record(cls, data[key], f"{name}: {key}")
     units = data.get("units", {})
     if not isinstance(units, dict):

@@ -271,3 +271,57 @@ def test_simulate_fmu_runs_again_after_its_folder_is_gone(built_fmus, name, tmp_
                          env=env, capture_output=True, text=True, timeout=180, check=False)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().splitlines()[-1] == "ok"
+
+
+@pytest.mark.parametrize(("name", "steps", "message"), [
+    ("Controller", [(0.0, 0.0)], "communicationStepSize must be a finite number > 0 s, got 0.0"),
+    ("Controller", [(0.0, -H)], "communicationStepSize must be a finite number > 0 s, got -0.0001"),
+    ("DualRotor", [(0.0, H), (H, H), (0.0, H)],
+     "currentCommunicationPoint 0.0 s is before the end of the previous step, 0.0002 s"),
+    ("AMB", [(0.0, float("nan"))], "communicationStepSize must be a finite number > 0 s, got nan"),
+])
+def test_a_misused_do_step_is_an_fmi_error_with_the_reason(built_fmus, fmu_logger, name, steps,
+                                                           message):
+    logger, messages = fmu_logger
+    fmu, vr, unzipdir = _instance(built_fmus[name], logger)
+    _initialise(fmu, vr)
+    for t, h in steps[:-1]:
+        fmu.doStep(t, h)
+    with pytest.raises(FMICallException) as caught:
+        fmu.doStep(*steps[-1])
+    assert caught.value.function == "fmi2DoStep" and caught.value.status == 3
+    assert any(message in text for _, text in messages), messages
+    fmu.terminate()
+    fmu.freeInstance()
+    shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+@pytest.mark.parametrize(("name", "variable"), [("Controller", "x_amb1"),
+                                                ("DualRotor", "fx_amb2"), ("AMB", "i_y")])
+def test_a_nan_input_is_an_fmi_error_naming_the_variable(built_fmus, fmu_logger, name, variable):
+    logger, messages = fmu_logger
+    fmu, vr, unzipdir = _instance(built_fmus[name], logger)
+    _initialise(fmu, vr)
+    with pytest.raises(FMICallException) as caught:
+        fmu.setReal([vr[variable]], [float("nan")])
+    assert caught.value.function == "fmi2SetReal" and caught.value.status == 3
+    assert any(f"input {variable} must be finite, got nan" in text for _, text in messages), \
+        messages
+    fmu.terminate()
+    fmu.freeInstance()
+    shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def test_an_unknown_value_reference_is_named(built_fmus, fmu_logger):
+    logger, messages = fmu_logger
+    fmu, vr, unzipdir = _instance(built_fmus["AMB"], logger)
+    _initialise(fmu, vr)
+    with pytest.raises(FMICallException) as caught:
+        fmu.getReal([9999])
+    assert caught.value.function == "fmi2GetReal" and caught.value.status == 3
+    count = len(vr)
+    assert any(f"fmi2GetReal: unknown value reference 9999 (this FMU's are 0 ... {count - 1})"
+               in text for _, text in messages), messages
+    fmu.terminate()
+    fmu.freeInstance()
+    shutil.rmtree(unzipdir, ignore_errors=True)

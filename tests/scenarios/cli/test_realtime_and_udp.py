@@ -90,7 +90,8 @@ def test_run_realtime_reports_steps_misses_and_writes_the_figure(tmp_path, capsy
     assert lines[0].startswith(f"real time: 199 steps of 100 us, {rt['misses']} late (")
     slow = [line for line in lines if line.startswith("real time NOT kept")]
     assert len(slow) == (1 if rt["too_slow"] else 0)
-    assert printed[-1].endswith(", realtime_latency.png")
+    assert [line for line in printed if line.startswith("wrote ")][0].endswith(
+        ", realtime_latency.png")
 
 
 def test_a_bad_udp_address_is_one_line_and_exit_2(tmp_path, capsys):

@@ -1,0 +1,187 @@
+"""Issue 12's reproductions: bad values refused at read, true results folders, interrupts.
+
+Each test is one row of the issue's table (or one of its poor cases), reproduced as a
+user would: through ``msds run``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from fmus.model_data.records import DEFAULT_MODEL_FILE
+from scenarios.analysis import run_figures
+from scenarios.cli.main import main
+from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE
+
+ROOT = Path(__file__).resolve().parents[3]
+ONE_MODEL = ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')
+
+
+def _case(tmp_path: Path, changes: list[tuple[str, str]], name: str = "case.toml") -> Path:
+    text = DEFAULT_SCENARIO_FILE.read_text()
+    for old, new in changes:
+        assert old in text
+        text = text.replace(old, new)
+    text = text.replace('model = ""', f'model = "{DEFAULT_MODEL_FILE}"')
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _run(path: Path, out: Path) -> int:
+    return main(["run", str(path), "--backend", "native", "--out", str(out), "--no-progress"])
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    (("ramp_time_s = 0.2", "ramp_time_s = nan"), "load.ramp_time_s: expected a finite number"),
+    (("start_time_s = 0.0", "start_time_s = nan"), "load.start_time_s: expected a finite number"),
+    (("omega_inner_rad_s = 200.0", "omega_inner_rad_s = inf"),
+     "operation.omega_inner_rad_s: expected a finite number"),
+    (("speed_ratio = 1.2", "speed_ratio = nan"), "operation.speed_ratio: expected a finite"),
+    (("step_s = 1.0e-4", "step_s = 1.0e-4\nnewmark_gamma = 0.4"),
+     "newmark_gamma must be >= 0.5"),
+    (("stop_time_s = 3.0", "stop_time_s = 1.5e-4"),
+     "output_interval_s = 0.0002 is longer than stop_time_s = 0.00015"),
+])
+def test_a_bad_value_is_refused_when_the_file_is_read(tmp_path, capsys, change, message):
+    changes = [change, ONE_MODEL]
+    if "1.5e-4" in change[1]:
+        changes.append(("output_interval_s = 1.0e-4", "output_interval_s = 2.0e-4"))
+    path = _case(tmp_path, changes)
+    out = tmp_path / "out"
+    assert _run(path, out) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err and "case.toml" in err
+    assert not out.exists()
+
+
+def test_a_step_longer_than_the_stop_time_is_refused(tmp_path, capsys):
+    text = [("step_s = 1.0e-4", "step_s = 1.0"), ("stop_time_s = 3.0", "stop_time_s = 0.3"),
+            ("output_interval_s = 1.0e-4", "output_interval_s = 1.0"), ONE_MODEL]
+    assert _run(_case(tmp_path, text), tmp_path / "out") == 2
+    err = capsys.readouterr().err
+    assert "simulation: step_s = 1.0 is longer than stop_time_s = 0.3" in err
+
+
+@pytest.mark.parametrize("change", [("force_n = 200.0", "force_n = 1e30"),
+                                    ("omega_inner_rad_s = 200.0", "omega_inner_rad_s = 1e9")])
+def test_an_absurd_load_or_speed_ends_in_touchdown_not_failed(tmp_path, capsys, change):
+    path = _case(tmp_path, [change, ("stop_time_s = 3.0", "stop_time_s = 0.02"),
+                            ("ramp_time_s = 0.2", "ramp_time_s = 0.0"), ONE_MODEL])
+    out = tmp_path / "out"
+    assert _run(path, out) == 0
+    summary = json.loads((out / "linear" / "summary.json").read_text())
+    assert summary["verdict"]["status"] == "touchdown"
+    assert "touchdown at t = " in capsys.readouterr().out
+
+
+def test_a_run_replaces_an_earlier_run_whole(tmp_path, capsys):
+    out = tmp_path / "out"
+    (out / "nmcm").mkdir(parents=True)  # an earlier run of another scenario
+    (out / "nmcm" / "summary.json").write_text('{"verdict": {"status": "stable"}}')
+    (out / "summary.json").write_text('{"nmcm": {}}')
+    path = _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.05"), ONE_MODEL])
+    assert _run(path, out) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["linear", "summary.json"]
+    assert set(json.loads((out / "summary.json").read_text())) == {"linear"}
+    assert not list(tmp_path.glob(".out.*"))  # no partial or old folder left
+    printed = capsys.readouterr().out
+    written = json.loads((out / "linear" / "summary.json").read_text())["figures"]
+    assert f"wrote {out}/linear/: timeseries.csv, summary.json, {', '.join(written)}" in printed
+    assert all((out / "linear" / name).is_file() for name in written)
+
+
+def test_an_out_path_that_is_a_file_is_one_line_and_exit_2(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.write_text("not a folder")
+    path = _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.01"), ONE_MODEL])
+    assert _run(path, out) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"msds: error: --out {out}: is a file; expected a folder (it is created " \
+                  "or replaced whole)"
+    assert out.read_text() == "not a folder"
+
+
+def test_a_directory_or_undecodable_file_as_scenario_is_one_line(tmp_path, capsys):
+    assert main(["run", str(tmp_path), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"msds: error: {tmp_path}: is a directory; expected a scenario file (.toml)"
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b'[scenario]\nname = "x\xff"\n')
+    assert main(["run", str(bad), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert f"{bad}: not UTF-8 text at byte 20" in err
+
+
+def test_a_figure_that_cannot_be_drawn_is_skipped_and_named(tmp_path, capsys, monkeypatch):
+    def broken(*args, **kwargs):
+        raise ValueError("Axis limits cannot be NaN or Inf")
+
+    monkeypatch.setattr(run_figures, "plot_orbits", broken)
+    out = tmp_path / "out"
+    path = _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.4"), ONE_MODEL])
+    assert _run(path, out) == 0
+    summary = json.loads((out / "linear" / "summary.json").read_text())
+    assert summary["figures_skipped"] == {
+        "orbits.png": "ValueError: Axis limits cannot be NaN or Inf"}
+    assert "orbits.png" not in summary["figures"] and "disk1_spectrum.png" in summary["figures"]
+    assert not (out / "linear" / "orbits.png").exists()
+    assert "warning: orbits.png not drawn (ValueError: Axis limits" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_an_interrupted_run_keeps_what_it_computed(tmp_path, sig, status):
+    path = _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 300.0"),
+                            ("output_interval_s = 1.0e-4", "output_interval_s = 1.0e-3")])
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "scenarios.cli.main", "run", str(path),
+                             "--backend", "native", "--out", str(out), "--no-progress"],
+                            cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        deadline = time.monotonic() + 120.0
+        while not list(tmp_path.glob(".out.partial-*")) and time.monotonic() < deadline:
+            time.sleep(0.2)  # the run has started writing aside
+        time.sleep(3.0)  # let it compute a little
+        proc.send_signal(sig)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == status
+    summary = json.loads((out / "nmcm" / "summary.json").read_text())
+    assert summary["verdict"]["status"] == "interrupted"
+    assert 0.0 < summary["simulated_time_s"] < 300.0
+    assert set(json.loads((out / "summary.json").read_text())) == {"nmcm"}  # linear not run
+    rows = (out / "nmcm" / "timeseries.csv").read_text().splitlines()
+    assert len(rows) - 1 == round(summary["simulated_time_s"] / 1e-3) + 1
+    name = signal.Signals(sig).name
+    assert f"msds run: {name}: stopped at t = " in stderr
+    assert "points/" not in stderr
+    assert "nmcm [native]: interrupted" in stdout
+
+
+def test_a_run_whose_record_cannot_fit_is_refused_with_the_memory_it_needs(tmp_path, capsys):
+    path = _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 1.0e6"), ONE_MODEL])
+    out = tmp_path / "out"
+    assert _run(path, out) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "the record of 10000000001 points x 59 channels needs 4470.3 GiB" in err
+    assert "more than the 4 GiB limit" in err
+    assert not out.exists() and not list(tmp_path.glob(".out.*"))
+
+
+def test_modes_refuses_a_count_below_one(capsys):
+    assert main(["modes", "--count", "-3"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "msds: error: --count -3: expected a number of modes >= 1")
