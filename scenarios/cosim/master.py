@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scenarios.cosim.connection_checks import check_connections
 from scenarios.cosim.fmi_exchange import FMIExchange, exchange_library
 from scenarios.cosim.master_records import (
     MasterResult,
@@ -117,6 +118,11 @@ class CoSimulation:
             self._offsets[unit] = n_out
             n_out += len(outputs[unit])
         pairs, self.skipped_connections = connection_pairs(system, self._exists)
+        for (src_unit, src_var), (dst_unit, dst_var) in pairs:  # every endpoint exists
+            if src_unit != "operation":
+                self._locate(f"{src_unit}.{src_var}")
+            self._variable(dst_unit, dst_var, "input")
+        check_connections(system, handles, pairs, self.skipped_connections, settings.order)
         sources: dict[str, list[tuple[int, str, int]]] = {n: [] for n in handles}
         for (src_unit, src_var), (dst_unit, dst_var) in pairs:
             if src_unit == "operation":

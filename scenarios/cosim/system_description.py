@@ -108,6 +108,8 @@ class Connection:
     source: tuple[str, str]
     targets: tuple[tuple[str, str], ...]
     optional: bool = False
+    #: False: connect variables of different declared units as they are
+    convert: bool = True
 
 
 @dataclass(frozen=True)
@@ -121,6 +123,8 @@ class SystemDescription:
     source: str = "<memory>"
     #: ``unit.variable`` patterns (fnmatch) of outputs not recorded.
     unrecorded: tuple[str, ...] = ()
+    #: inputs ``(unit, variable)`` left unconnected on purpose (``[inputs] unconnected``)
+    unconnected: tuple[tuple[str, str], ...] = ()
 
     def replace_units(self, overrides: dict[str, UnitSpec]) -> SystemDescription:
         """A copy with some units replaced (by name).
@@ -136,13 +140,15 @@ class SystemDescription:
             spec = units.get(end[0])
             return spec is None or spec.fmu_name(end[1]) != ""
 
-        connections = []
+        connections, unconnected = [], list(self.unconnected)
         for c in self.connections:
             targets = tuple(t for t in c.targets if kept(t))
             if kept(c.source) and targets:
-                connections.append(Connection(c.source, targets, c.optional))
+                connections.append(Connection(c.source, targets, c.optional, c.convert))
+            elif not kept(c.source):
+                unconnected += targets  # left at their start values, as the docstring says
         return SystemDescription(units, tuple(connections), self.journals, self.currents,
-                                 self.source, self.unrecorded)
+                                 self.source, self.unrecorded, tuple(unconnected))
 
 
 Endpoint = tuple[str, str]
@@ -268,9 +274,9 @@ def load_system(path: str | Path | None = None) -> SystemDescription:
     data = read_toml(path, "system description")
     name = path.name
     for key in data:
-        if key not in ("units", "connections", "supervision", "recording"):
+        if key not in ("units", "connections", "supervision", "recording", "inputs"):
             raise ModelFileError(f"{name}: {key}: unknown section; expected units, connections, "
-                                 "supervision, recording")
+                                 "supervision, recording, inputs")
     units = {n: unit_spec(n, t, f"{name}: units.{n}", path.parent)
              for n, t in data.get("units", {}).items()}
     if not units:
@@ -279,13 +285,14 @@ def load_system(path: str | Path | None = None) -> SystemDescription:
     fed: dict[tuple[str, str], str] = {}
     for k, table in enumerate(data.get("connections", [])):
         where = f"{name}: connections[{k}]"
-        extra = set(table) - {"from", "to", "optional"}
+        extra = set(table) - {"from", "to", "optional", "convert"}
         if extra:
             raise ModelFileError(f"{where}.{sorted(extra)[0]}: unknown key; expected from, to, "
-                                 "optional")
-        optional = table.get("optional", False)
-        if not isinstance(optional, bool):
-            raise ModelFileError(f"{where}.optional: expected true or false, got {optional!r}")
+                                 "optional, convert")
+        optional, convert = table.get("optional", False), table.get("convert", True)
+        for key, flag in (("optional", optional), ("convert", convert)):
+            if not isinstance(flag, bool):
+                raise ModelFileError(f"{where}.{key}: expected true or false, got {flag!r}")
         source = _endpoint(table.get("from"), f"{where}.from", units)
         targets = table.get("to")
         if not isinstance(targets, list) or not targets:
@@ -297,7 +304,7 @@ def load_system(path: str | Path | None = None) -> SystemDescription:
             if end in fed:
                 raise ModelFileError(f"{where}.to: {'.'.join(end)} is already fed by {fed[end]}")
             fed[end] = ".".join(source)
-        connections.append(Connection(source, ends, optional))
+        connections.append(Connection(source, ends, optional, convert))
     sup = data.get("supervision", {})
     pairs = {}
     for key in ("journals", "currents"):
@@ -316,5 +323,12 @@ def load_system(path: str | Path | None = None) -> SystemDescription:
                                                 for e in exclude):
         raise ModelFileError(f"{name}: recording.exclude: expected an array of "
                              "\"<unit>.<variable pattern>\" strings")
+    inputs = data.get("inputs", {})
+    listed = inputs.get("unconnected", []) if isinstance(inputs, dict) else None
+    if not isinstance(listed, list) or set(inputs) - {"unconnected"}:
+        raise ModelFileError(f"{name}: inputs: expected a table with the key unconnected "
+                             "(an array of \"<unit>.<variable>\")")
+    unconnected = tuple(_endpoint(e, f"{name}: inputs.unconnected[{j}]", units)
+                        for j, e in enumerate(listed))
     return SystemDescription(units, tuple(connections), pairs["journals"], pairs["currents"],
-                             str(path), tuple(exclude))
+                             str(path), tuple(exclude), unconnected)

@@ -185,3 +185,48 @@ def test_modes_refuses_a_count_below_one(capsys):
     assert main(["modes", "--count", "-3"]) == 2
     assert capsys.readouterr().err.strip() == (
         "msds: error: --count -3: expected a number of modes >= 1")
+
+
+SYSTEM_FILE = ROOT / "scenarios" / "systems" / "conventional_msds.toml"
+
+
+def _system_case(tmp_path: Path, changes: list[tuple[str, str]]) -> Path:
+    """A scenario (20 ms, linear law) on an edited copy of the shipped system file."""
+    text = SYSTEM_FILE.read_text()
+    for old, new in changes:
+        assert old in text
+        text = text.replace(old, new)
+    system = tmp_path / "system.toml"
+    system.write_text(text)
+    return _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.02"), ONE_MODEL,
+                            ('system = ""', f'system = "{system}"')])
+
+
+@pytest.mark.parametrize(("changes", "message"), [
+    ([('[[connections]]\nfrom = "amb3.fx"\nto = ["rotor.fx_amb3"]\n', ""),
+      ('[[connections]]\nfrom = "amb3.fy"\nto = ["rotor.fy_amb3"]\n', "")],
+     "system.toml: input rotor.fx_amb3 (N) is not connected; connect it, or list it under "
+     "[inputs] unconnected to leave it at its start value"),
+    ([('from = "rotor.x_amb1"\nto = ["controller.x_amb1", "amb1.x"]',
+       'from = "rotor.x_amb1"\nto = ["controller.x_amb1", "amb1.x", "amb2.i_x"]'),
+      ('to = ["amb2.i_x", "rotor.i_x_amb2"]', 'to = ["rotor.i_x_amb2"]')],
+     "system.toml: connection rotor.x_amb1 (m) -> amb2.i_x (A): the units differ"),
+    ([('to = ["amb1.i_x", "rotor.i_x_amb1"]', 'to = ["rotor.i_x_amb1"]'),
+      ('from = "amb1.fx"\nto = ["rotor.fx_amb1"]', 'from = "amb1.fx"\nto = ["rotor.fx_amb1", '
+                                                   '"amb1.i_x"]')],
+     "system.toml: algebraic loop: amb1.fx feeds amb1.i_x, an input of the same unit"),
+])
+def test_a_bad_system_description_is_refused_before_the_run(tmp_path, capsys, changes, message):
+    out = tmp_path / "out"
+    assert _run(_system_case(tmp_path, changes), out) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err
+    assert not out.exists()
+
+
+def test_an_input_left_unconnected_on_purpose_runs(tmp_path):
+    changes = [('[[connections]]\nfrom = "amb3.fx"\nto = ["rotor.fx_amb3"]\n', ""),
+               ('[recording]', '[inputs]\nunconnected = ["rotor.fx_amb3"]\n\n[recording]')]
+    out = tmp_path / "out"
+    assert _run(_system_case(tmp_path, changes), out) == 0
+    assert (out / "linear" / "summary.json").is_file()
