@@ -76,6 +76,16 @@ def add_parsers(sub: Any) -> None:
     _parallel(paper)
 
 
+def _check_out(out: Path) -> None:
+    """``--out`` must be a folder this process can write (one line, exit 2, else)."""
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: is a file; expected a folder")
+    try:
+        (out / "points").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"--out {out}: cannot write there: {exc.strerror or exc}") from None
+
+
 def sweep_command(args: argparse.Namespace) -> int:
     """``msds sweep``."""
     from scenarios.runs.scenario_file import load_scenario
@@ -87,7 +97,7 @@ def sweep_command(args: argparse.Namespace) -> int:
         write_results_json,
         write_results_table,
     )
-    from scenarios.sweeps.point import point_key, point_payload, scenario_with
+    from scenarios.sweeps.point import point_key, point_payload, scenario_digest, scenario_with
 
     scenario = load_scenario(args.scenario)
     values = parse_values(args.values)
@@ -95,12 +105,15 @@ def sweep_command(args: argparse.Namespace) -> int:
         scenario_with(scenario, {args.param: v})
     models = tuple(args.models or scenario.info.amb_models)
     points = []
+    digest = scenario_digest(args.scenario)
     for m in models:
         for v in values:
-            payload = point_payload(args.scenario, {args.param: v}, m, args.backend)
+            payload = point_payload(args.scenario, {args.param: v}, m, args.backend,
+                                    digest=digest)
             payload["kind"] = "point"
             points.append(PointSpec(point_key({args.param: v}, m), payload))
     out = args.out or Path("out") / f"sweep_{scenario.info.name}_{args.param}"
+    _check_out(out)  # before any point runs
     t0 = time.perf_counter()
     outcome = run_points(points, paper_task, out, workers=args.workers,
                          scheduler=args.scheduler, progress=not args.no_progress,
@@ -111,6 +124,9 @@ def sweep_command(args: argparse.Namespace) -> int:
     figures = sweep_figures(list(records.values()), args.param, models, out)
     print(f"{len(points)} points: {outcome.ran} run, {outcome.skipped} found on disk, "
           f"{len(outcome.failed)} failed ({time.perf_counter() - t0:.1f} s)")
+    if outcome.earlier:
+        print(f"  {outcome.earlier} points of an earlier version of the scenario, model, "
+              f"system or code ignored (kept in {out}/points/earlier/)")
     for key in outcome.failed:
         print(f"  failed: {key}: {records[key]['error']}")
     print(f"wrote {out}/: results.csv, results.json, points/*.json, "
@@ -127,6 +143,7 @@ def paper_command(args: argparse.Namespace) -> int:
         PaperSettings(backend=args.backend)
     figures = tuple(args.figures) or FIGURES
     out = args.out or Path("out") / ("paper_quick" if args.quick else "paper")
+    _check_out(out)
     t0 = time.perf_counter()
     found = run_paper(figures, out, settings, workers=args.workers, scheduler=args.scheduler,
                       progress=not args.no_progress)

@@ -342,14 +342,17 @@ class CoSimulation:
         end = min(s.n_steps, (k // 1000 + 1) * 1000) if last is None else last
         native.sync_in(state.saturated_since)
         state.last_step = k - 1
+        rows_needed = recorder.rows + (end - k + 1) // s.record_every + 2  # + an event's row
+        recorder.reserve(min(recorder.capacity, rows_needed))
+        rec_t, rec_values = recorder.buffers()
         call = native.block_call
         if call is None:  # the arguments of every block of this run, positional, built once
-            rec_t, rec_values = recorder.buffers()
             call = native.block_call = native.positional(
                 k0=0, k1=0, op_params=self._operation_params, saturation_seen=False,
                 recorded=recorded, record_every=s.record_every, rec_t=rec_t,
                 rec_values=rec_values, rec_rows=np.zeros(1, dtype=np.int64))
         call[0], call[1] = k, end + 1
+        call[native.rec_t_slot], call[native.rec_values_slot] = rec_t, rec_values  # may grow
         call[native.saturation_slot] = state.saturation is not None
         rows = call[native.rows_slot]
         rows[0] = recorder.rows

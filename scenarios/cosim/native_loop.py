@@ -279,9 +279,11 @@ class NativeLoop:
             return None
         return cls(master, units, kinds)
 
-    #: Position of ``saturation_seen`` and ``rec_rows`` in :meth:`positional`'s list.
+    #: Positions of ``saturation_seen`` and the record's arrays in :meth:`positional`'s list.
     saturation_slot = _RUN_BLOCK_ARGS.index("saturation_seen")
     rows_slot = _RUN_BLOCK_ARGS.index("rec_rows")
+    rec_t_slot = _RUN_BLOCK_ARGS.index("rec_t")
+    rec_values_slot = _RUN_BLOCK_ARGS.index("rec_values")
 
     def positional(self, **call: Any) -> list[Any]:
         """:func:`run_block`'s arguments in order: ``call`` and :attr:`args` (a call

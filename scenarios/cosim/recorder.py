@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["RECORD_LIMIT_BYTES", "RecordTooLargeError", "Recorder", "TimeSeries"]
+__all__ = ["INITIAL_ROWS", "RECORD_LIMIT_BYTES", "RecordTooLargeError", "Recorder", "TimeSeries"]
 
 
 @dataclass(frozen=True)
@@ -70,6 +70,8 @@ class TimeSeries:
             writer.writerows(block.tolist())
 
 
+#: Rows the buffers start with (they double when full).
+INITIAL_ROWS = 8192
 #: Largest record a run may keep in memory (bytes): 4 GiB.
 RECORD_LIMIT_BYTES = 4 * 2**30
 
@@ -79,7 +81,11 @@ class RecordTooLargeError(ValueError):
 
 
 class Recorder:
-    """Fills a :class:`TimeSeries` row by row; the buffer is allocated once.
+    """Fills a :class:`TimeSeries` row by row.
+
+    Memory grows with what was recorded: the buffers start at :data:`INITIAL_ROWS` rows
+    and double when full (:meth:`reserve`), never beyond ``capacity``; a capacity whose
+    record would exceed :data:`RECORD_LIMIT_BYTES` is refused at once.
 
     Parameters
     ----------
@@ -99,13 +105,29 @@ class Recorder:
                 f"{need / 2**30:.1f} GiB, more than the {RECORD_LIMIT_BYTES / 2**30:.0f} GiB "
                 "limit; raise simulation.output_interval_s, shorten stop_time_s, or exclude "
                 "channels ([recording] exclude in the system description)")
-        self._t = np.empty(capacity)
-        self._values = np.empty((capacity, len(self.names)))
+        self.capacity = int(capacity)
+        first = min(self.capacity, INITIAL_ROWS)
+        self._t = np.empty(first)
+        self._values = np.empty((first, len(self.names)))
         self.rows = 0
+
+    def reserve(self, rows: int) -> None:
+        """Room for ``rows`` rows in all (doubling; at most :attr:`capacity`). The
+        arrays of :meth:`buffers` are new ones after a growth."""
+        if rows <= self._t.size:
+            return
+        if rows > self.capacity:
+            raise ValueError(f"Recorder: {rows} rows asked for, capacity {self.capacity}")
+        size = min(self.capacity, max(rows, 2 * self._t.size))
+        t, values = np.empty(size), np.empty((size, len(self.names)))
+        t[:self.rows] = self._t[:self.rows]
+        values[:self.rows] = self._values[:self.rows]
+        self._t, self._values = t, values
 
     @property
     def row_buffer(self) -> np.ndarray:
         """The next row to fill (a view); call :meth:`commit` after filling it."""
+        self.reserve(self.rows + 1)
         return self._values[self.rows]
 
     def commit(self, t_s: float) -> None:
@@ -115,13 +137,13 @@ class Recorder:
 
     def buffers(self) -> tuple[np.ndarray, np.ndarray]:
         """The time (s) and value arrays rows are written into (a compiled loop fills
-        them directly, then sets :attr:`rows`)."""
+        them directly, then sets :attr:`rows`; :meth:`reserve` first)."""
         return self._t, self._values
 
     @property
     def full(self) -> bool:
         """True when no row is left."""
-        return self.rows >= self._t.size
+        return self.rows >= self.capacity
 
     def series(self) -> TimeSeries:
         """The rows recorded so far (copies)."""

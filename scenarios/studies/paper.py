@@ -17,13 +17,14 @@ by 6 bisection steps on 0-600 N with 1.5 s runs, a 100 -> 400 rad/s run-up over 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE
 from scenarios.sweeps.engine import Bisection, PointSpec, run_chains
-from scenarios.sweeps.point import point_key, point_payload
+from scenarios.sweeps.point import point_key, point_payload, scenario_digest
 
 __all__ = ["FIGURES", "PaperSettings", "SinglePoint", "paper_chains", "run_paper"]
 
@@ -106,8 +107,8 @@ class SinglePoint:
 
 
 def _point(study: str, overrides: dict[str, Any], model: str, settings: PaperSettings,
-           scenario_file: Path = DEFAULT_SCENARIO_FILE) -> PointSpec:
-    payload = point_payload(scenario_file, overrides, model, settings.backend)
+           scenario_file: Path = DEFAULT_SCENARIO_FILE, digest: str | None = None) -> PointSpec:
+    payload = point_payload(scenario_file, overrides, model, settings.backend, digest=digest)
     payload["kind"] = "point"
     payload["study"] = study
     return PointSpec(f"{study}__{point_key(overrides, model)}", payload)
@@ -121,28 +122,31 @@ def paper_chains(figures: tuple[str, ...], settings: PaperSettings, out_dir: Pat
     """The chains (independent points and bisections) the requested figures need."""
     chains: list[Any] = []
     stop = {"simulation.stop_time_s": settings.stop_time_s}
+    digest = scenario_digest(DEFAULT_SCENARIO_FILE)  # a new version: new points
+    point = functools.partial(_point, digest=digest)
     wanted = set(figures)
     if wanted & {"fig9", "fig10", "fig11", "fig12"}:
         for study, path in (("fig9", UNLOADED_SCENARIO), ("fig10", DEFAULT_SCENARIO_FILE)):
             payload = {"kind": "scenario", "scenario_file": str(path), "overrides": stop,
-                       "backend": settings.backend, "out_dir": str(out_dir / study)}
+                       "backend": settings.backend, "out_dir": str(out_dir / study),
+                       "scenario_digest": scenario_digest(path)}
             chains.append(SinglePoint(PointSpec(
                 f"{study}__scenario__stop={settings.stop_time_s:g}", payload)))
     if "fig13" in wanted:
-        chains += [SinglePoint(_point("fig13", {**stop, "load.force_n": f}, m, settings))
+        chains += [SinglePoint(point("fig13", {**stop, "load.force_n": f}, m, settings))
                    for m in MODELS for f in settings.loads_n]
     if "fig14" in wanted:
-        chains += [SinglePoint(_point("fig14", {**stop, "operation.omega_inner_rad_s": w}, m,
+        chains += [SinglePoint(point("fig14", {**stop, "operation.omega_inner_rad_s": w}, m,
                                       settings))
                    for m in MODELS for w in settings.speeds_rad_s]
     if "fig16" in wanted:
-        chains += [SinglePoint(_point("fig16", {**stop, "controller.kp": kp}, "nmcm", settings))
+        chains += [SinglePoint(point("fig16", {**stop, "controller.kp": kp}, "nmcm", settings))
                    for kp in settings.kp_values]
-        chains += [SinglePoint(_point("fig16", {**stop, "controller.kd_s": kd}, "nmcm",
+        chains += [SinglePoint(point("fig16", {**stop, "controller.kd_s": kd}, "nmcm",
                                       settings))
                    for kd in settings.kd_values]
     if "outer_load" in wanted:  # Conclusion 1: a loaded outer-rotor disk (disk 3)
-        chains += [SinglePoint(_point("outer", {**stop, "load.disk": 3, "load.force_n": 200.0},
+        chains += [SinglePoint(point("outer", {**stop, "load.disk": 3, "load.force_n": 200.0},
                                       m, settings)) for m in MODELS]
     if "fig15" in wanted:
         for m in MODELS:
@@ -151,7 +155,7 @@ def paper_chains(figures: tuple[str, ...], settings: PaperSettings, out_dir: Pat
                         "operation.omega_inner_rad_s": w}
 
                 def make(load: float, base: dict = base, m: str = m) -> PointSpec:
-                    return _point("fig15", {**base, "load.force_n": round(load, 6)}, m, settings)
+                    return point("fig15", {**base, "load.force_n": round(load, 6)}, m, settings)
 
                 chains.append(Bisection(f"fig15__w={w:g}__{m}", make, 0.0,
                                         settings.area_max_load_n, _stable, settings.area_steps))
@@ -163,7 +167,8 @@ def paper_chains(figures: tuple[str, ...], settings: PaperSettings, out_dir: Pat
                      "simulation.stop_time_s": settings.run_up_time_s + 0.5}
         for m in MODELS:
             payload = {"kind": "run_up", "scenario_file": str(DEFAULT_SCENARIO_FILE),
-                       "overrides": overrides, "amb_model": m, "backend": settings.backend}
+                       "overrides": overrides, "amb_model": m, "backend": settings.backend,
+                       "scenario_digest": digest}
             chains.append(SinglePoint(PointSpec(
                 f"runup__{point_key(overrides, m)}", payload)))
     return chains

@@ -63,6 +63,9 @@ class SweepOutcome:
         Keys of the points whose record is failed (from disk or new).
     wall_time_s : float
         Wall time of the call (s).
+    earlier : int
+        Records of an earlier version of the scenario found and set aside
+        (``points/earlier/``), their points run again.
     """
 
     records: dict[str, dict]
@@ -70,6 +73,7 @@ class SweepOutcome:
     skipped: int
     failed: list[str]
     wall_time_s: float
+    earlier: int = 0
 
 
 class Chain(Protocol):
@@ -158,7 +162,8 @@ def run_points(points: Sequence[PointSpec], task: Callable[[dict], dict], out_di
             SweepLoop(backend, task, store, retries, on_record).run(jobs)
     records = {spec.key: found.get(spec.key) or new[spec.key] for spec in points}
     failed = [key for key, record in records.items() if record["status"] == "failed"]
-    return SweepOutcome(records, len(new), len(found), failed, time.perf_counter() - t0)
+    return SweepOutcome(records, len(new), len(found), failed, time.perf_counter() - t0,
+                        store.earlier)
 
 
 def run_chains(chains: Sequence[Chain], task: Callable[[dict], dict], out_dir: str | Path,

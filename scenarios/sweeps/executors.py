@@ -271,12 +271,23 @@ def normalised_payload(payload: dict) -> dict:
     return json.loads(json.dumps(payload))
 
 
+def _same_but_version(old: object, new: dict) -> bool:
+    """True if two payloads differ only in their ``scenario_digest`` (or the old one has
+    none): the same point of another version of the scenario."""
+    if not isinstance(old, dict):
+        return False
+    strip = {k: v for k, v in old.items() if k != "scenario_digest"}
+    return strip == {k: v for k, v in new.items() if k != "scenario_digest"}
+
+
 class PointStore:
     """The ``out_dir/points/<key>.json`` files of one sweep."""
 
     def __init__(self, out_dir: str | Path) -> None:
         self.out_dir = Path(out_dir)
         self.folder = self.out_dir / "points"
+        #: records of an earlier version of the scenario set aside (points/earlier/)
+        self.earlier = 0
 
     def load(self, spec: PointSpec) -> dict | None:
         """The record of ``spec`` on disk (None if none); checks it is this spec's."""
@@ -292,7 +303,18 @@ class PointStore:
                 or record.get("key") != spec.key:
             raise ValueError(f"{path}: not a point record of key {spec.key!r}; "
                              "delete it to run the point again")
-        if record.get("payload") != normalised_payload(spec.payload):
+        payload = normalised_payload(spec.payload)
+        if record.get("payload") != payload and _same_but_version(record.get("payload"),
+                                                                 payload):
+            # the scenario, model, system or code changed: a new point; the old record
+            # is kept in points/earlier/, never reused
+            earlier = self.folder / "earlier"
+            earlier.mkdir(exist_ok=True)
+            version = str(record["payload"].get("scenario_digest", "unversioned"))
+            os.replace(path, earlier / f"{spec.key}.{version}.json")
+            self.earlier += 1
+            return None
+        if record.get("payload") != payload:
             raise ValueError(f"point {spec.key!r}: the payload in {self.out_dir} differs from "
                              "this sweep's; use another out_dir or delete that point's file")
         return record

@@ -12,6 +12,7 @@ the waterfalls, trends and stability studies need, without the time series.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import re
 import time
@@ -23,7 +24,8 @@ import numpy as np
 from fmus.model_data.records import ModelFileError, build_record
 from scenarios.runs.scenario_file import Scenario, load_scenario
 
-__all__ = ["json_ready", "point_key", "point_payload", "run_point", "scenario_with"]
+__all__ = ["json_ready", "point_key", "point_payload", "run_point", "scenario_digest",
+           "scenario_with"]
 
 #: Scenario tables a sweep may change, and the Scenario field holding each.
 _TABLES = {"scenario": "info", "operation": "operation", "load": "load",
@@ -66,11 +68,35 @@ def point_key(overrides: dict[str, Any], amb_model: str) -> str:
     return re.sub(r"[^A-Za-z0-9._=+-]", "-", key)
 
 
+def scenario_digest(scenario_file: str | Path) -> str:
+    """SHA-256 (hex, 16 digits) of what a point's result depends on besides its
+    overrides: the scenario file's bytes, the model file's and the system file's, and
+    the units' sources (:func:`fmus.build.source_digest`, which the FMUs are built from).
+    A point whose digest changed is a new point (:class:`~scenarios.sweeps.executors.PointStore`).
+    """
+    from fmus.build import source_digest
+    from fmus.model_data.records import DEFAULT_MODEL_FILE
+    from scenarios.cosim.system_description import DEFAULT_SYSTEM_FILE
+
+    path = Path(scenario_file).resolve()
+    scenario = load_scenario(path)
+    digest = hashlib.sha256()
+    for part in (path, scenario.model_path() or DEFAULT_MODEL_FILE,
+                 scenario.system_path() or DEFAULT_SYSTEM_FILE):
+        data = Path(part).read_bytes()
+        digest.update(f"{len(data)}\0".encode() + data)
+    digest.update(source_digest().encode())
+    return digest.hexdigest()[:16]
+
+
 def point_payload(scenario_file: str | Path, overrides: dict[str, Any], amb_model: str,
-                  backend: str = "native", spectrum_max_hz: float = 160.0) -> dict[str, Any]:
-    """The JSON payload :func:`run_point` takes."""
+                  backend: str = "native", spectrum_max_hz: float = 160.0,
+                  digest: str | None = None) -> dict[str, Any]:
+    """The JSON payload :func:`run_point` takes; ``digest`` is
+    :func:`scenario_digest` of the file (computed if not given)."""
     return {"scenario_file": str(Path(scenario_file).resolve()), "overrides": dict(overrides),
-            "amb_model": amb_model, "backend": backend, "spectrum_max_hz": spectrum_max_hz}
+            "amb_model": amb_model, "backend": backend, "spectrum_max_hz": spectrum_max_hz,
+            "scenario_digest": digest or scenario_digest(scenario_file)}
 
 
 def _spectra(series: Any, fit_start_s: float, max_hz: float) -> dict[str, list[float]]:

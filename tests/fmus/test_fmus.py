@@ -325,3 +325,33 @@ def test_an_unknown_value_reference_is_named(built_fmus, fmu_logger):
     fmu.terminate()
     fmu.freeInstance()
     shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+CYCLES = textwrap.dedent("""
+    import sys
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    for path in sys.argv[1:]:
+        for _ in range(3):
+            md = read_model_description(path)
+            fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), instanceName="x",
+                            modelIdentifier=md.coSimulation.modelIdentifier)
+            fmu.instantiate()
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+            fmu.exitInitializationMode()
+            fmu.doStep(0.0, 1e-4)
+            fmu.terminate()
+            fmu.freeInstance()
+            fmu.freeLibrary()
+    print("all cycles done", flush=True)
+""")
+
+
+def test_load_free_reload_cycles_end_cleanly(built_fmus, tmp_path):
+    """Issue 12: instantiate, free and unload each FMU three times in one process; the
+    process exits normally (it segfaulted at exit on issue 11's main)."""
+    proc = subprocess.run([sys.executable, "-c", CYCLES, *map(str, built_fmus.values())],
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip() == "all cycles done"

@@ -230,3 +230,39 @@ def test_an_input_left_unconnected_on_purpose_runs(tmp_path):
     out = tmp_path / "out"
     assert _run(_system_case(tmp_path, changes), out) == 0
     assert (out / "linear" / "summary.json").is_file()
+
+
+def test_a_sweep_of_an_edited_scenario_runs_its_points_again(tmp_path, capsys):
+    path = _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.1"), ONE_MODEL])
+    out = tmp_path / "sweep"
+    argv = ["sweep", str(path), "--param", "load.force_n", "--values", "0", "100",
+            "--workers", "1", "--out", str(out), "--no-progress"]
+    assert main(argv) == 0
+    assert "2 points: 2 run, 0 found on disk" in capsys.readouterr().out
+    first = json.loads((out / "results.json").read_text())
+    text = path.read_text()
+    path.write_text(text.replace("omega_inner_rad_s = 200.0", "omega_inner_rad_s = 350.0")
+                    .replace("kp = 40.0", "kp = 55.0"))
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "2 points: 2 run, 0 found on disk, 0 failed" in printed
+    assert "2 points of an earlier version of the scenario, model, system or code ignored" \
+        in printed
+    assert len(list((out / "points" / "earlier").glob("*.json"))) == 2
+    second = json.loads((out / "results.json").read_text())
+    assert {r["result"]["omega_inner_rad_s"] for r in first.values()} == {200.0}
+    assert {r["result"]["omega_inner_rad_s"] for r in second.values()} == {350.0}
+    assert main(argv) == 0  # unchanged now: both found
+    assert "2 points: 0 run, 2 found on disk" in capsys.readouterr().out
+
+
+def test_a_sweep_into_a_file_is_refused_before_any_point_runs(tmp_path, capsys):
+    path = _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.1"), ONE_MODEL])
+    out = tmp_path / "taken"
+    out.write_text("a file")
+    argv = ["sweep", str(path), "--param", "load.force_n", "--values", "0", "--out", str(out),
+            "--no-progress"]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.err.strip() == f"msds: error: --out {out}: is a file; expected a folder"
+    assert "points" not in captured.out and out.read_text() == "a file"  # nothing ran
