@@ -249,6 +249,13 @@ def fmu_variables(model_description: Any) -> dict[str, VariableInfo]:
             for v in model_description.modelVariables}
 
 
+#: Python types a parameter of each FMI type takes from a TOML file, and their name.
+_PARAMETER_TYPES: dict[str, tuple[type | tuple[type, ...], str]] = {
+    "Real": ((int, float), "a number"), "Integer": (int, "an integer"),
+    "Enumeration": (int, "an integer"), "Boolean": (bool, "true or false"),
+    "String": (str, "a string")}
+
+
 def _mapped_parameters(spec: UnitSpec, values: dict[str, Any],
                        variables: Mapping[str, VariableInfo], where: str,
                        explicit: bool) -> dict[str, Any]:
@@ -266,6 +273,12 @@ def _mapped_parameters(spec: UnitSpec, values: dict[str, Any],
                                  f"parameter {fmu_name!r}; its parameters are: {', '.join(have)}")
         if isinstance(value, float) and not math.isfinite(value):
             raise ModelFileError(f"{where}: parameter {name} is {value}")
+        accepted, text = _PARAMETER_TYPES.get(info.kind, (object, "a value"))
+        if not isinstance(value, accepted) or (isinstance(value, bool)
+                                               and info.kind != "Boolean"):
+            field = f"parameters.{name}" if explicit else f"variables.{name}"
+            raise ModelFileError(f"{where}.{field}: the FMU's {info.kind} parameter "
+                                 f"{fmu_name!r} needs {text}, got {value!r}")
         mapped[fmu_name] = value
     return mapped
 

@@ -34,6 +34,7 @@ import os
 import signal
 import socket
 import tempfile
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
@@ -96,11 +97,27 @@ def call_task(task: Callable[[dict], dict], payload: dict) -> dict[str, Any]:
             "wall_time_s": time.perf_counter() - t0, "worker": worker}
 
 
-def _init_worker() -> None:
-    """Worker initializer: leave Ctrl-C to the parent, one thread per numerical library."""
+def _init_worker(parent: int) -> None:
+    """Worker initializer: leave Ctrl-C to the parent (process ``parent``), one thread
+    per numerical library, and end when the parent is gone (:func:`_watch_parent`; the
+    parent's pid is passed, since it may already be gone when this runs)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for name, value in THREAD_ENV.items():
         os.environ.setdefault(name, value)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
+                     name="msds-parent-watch").start()
+
+
+#: How often a worker checks that its parent is alive (s).
+PARENT_POLL_S = 1.0
+
+
+def _watch_parent(parent: int) -> None:
+    """End this worker process once its parent has died (it is then re-parented), e.g.
+    after ``kill -9`` of the sweep: no orphan keeps computing or holding memory."""
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_S)
+    os._exit(3)
 
 
 @contextmanager
@@ -143,7 +160,8 @@ class LocalProcesses:
 
     def _new_pool(self) -> cf.ProcessPoolExecutor:
         return cf.ProcessPoolExecutor(max_workers=self._workers, mp_context=self._context,
-                                      initializer=_init_worker)
+                                      initializer=_init_worker,
+                                      initargs=(os.getpid(),))
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> cf.Future:
         """Submit ``fn(*args)``."""

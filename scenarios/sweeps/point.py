@@ -61,9 +61,18 @@ def scenario_with(scenario: Scenario, overrides: dict[str, Any]) -> Scenario:
     return dataclasses.replace(scenario, **records)
 
 
+def _exact(value: float) -> str:
+    """The shortest text that reads back as ``value`` exactly (``repr``), without a
+    trailing ``.0``: 200.0 -> ``200``, 0.1 -> ``0.1``, 1e-05 -> ``1e-05``."""
+    text = repr(float(value))
+    return text[:-2] if text.endswith(".0") else text
+
+
 def point_key(overrides: dict[str, Any], amb_model: str) -> str:
-    """A file-safe key, e.g. ``load.force_n=200__nmcm``."""
-    parts = [f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in overrides.items()]
+    """A file-safe key, e.g. ``load.force_n=200__nmcm``; numbers are written exactly,
+    so two different values never share a key."""
+    parts = [f"{k}={_exact(v)}" if isinstance(v, float) else f"{k}={v}"
+             for k, v in overrides.items()]
     key = "__".join([*parts, amb_model])
     return re.sub(r"[^A-Za-z0-9._=+-]", "-", key)
 

@@ -266,3 +266,62 @@ def test_a_sweep_into_a_file_is_refused_before_any_point_runs(tmp_path, capsys):
     captured = capsys.readouterr()
     assert captured.err.strip() == f"msds: error: --out {out}: is a file; expected a folder"
     assert "points" not in captured.out and out.read_text() == "a file"  # nothing ran
+
+
+def test_a_string_for_a_numeric_fmu_parameter_names_it_and_the_file(tmp_path, capsys):
+    path = _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.01"), ONE_MODEL])
+    path.write_text(path.read_text() + '\n[units.controller]\nfmu = "Controller"\n'
+                    'role = "controller"\nparameters = { kp = "forty" }\n')
+    for backend in ("native", "fmu"):
+        assert main(["run", str(path), "--backend", backend, "--out", str(tmp_path / "o"),
+                     "--no-progress"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err == ("msds: error: case.toml: units.controller.parameters.kp: the FMU's "
+                       "Real parameter 'kp' needs a number, got 'forty'")
+
+
+def test_close_values_get_different_point_keys():
+    from scenarios.sweeps.point import point_key
+
+    assert point_key({"load.force_n": 200.0}, "nmcm") == "load.force_n=200__nmcm"
+    a = point_key({"controller.kd_s": 0.05000001}, "nmcm")
+    b = point_key({"controller.kd_s": 0.05000002}, "nmcm")
+    assert a != b and a == "controller.kd_s=0.05000001__nmcm"
+
+
+def test_sweep_workers_end_when_the_parent_is_killed(tmp_path):
+    path = _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 300.0"), ONE_MODEL])
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    parent = subprocess.Popen([sys.executable, "-m", "scenarios.cli.main", "sweep", str(path),
+                               "--param", "load.force_n", "--values", "0", "100",
+                               "--workers", "2", "--out", str(tmp_path / "s"), "--no-progress"],
+                              cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+
+    def children() -> list[int]:
+        found = []
+        for task in Path(f"/proc/{parent.pid}/task").glob("*"):
+            text = (task / "children").read_text() if (task / "children").exists() else ""
+            found += [int(p) for p in text.split()]
+        return found
+
+    try:
+        deadline = time.monotonic() + 120.0
+        workers: list[int] = []
+        while len(workers) < 2 and time.monotonic() < deadline:
+            time.sleep(0.5)
+            workers = [p for p in children()
+                       if "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]
+        assert len(workers) >= 2, "the sweep did not start its workers"
+        parent.kill()  # kill -9: no cleanup in the parent
+        parent.wait(timeout=30)
+        deadline = time.monotonic() + 30.0
+        while any(Path(f"/proc/{p}").exists() and "spawn_main" in Path(
+                f"/proc/{p}/cmdline").read_text() for p in workers) \
+                and time.monotonic() < deadline:
+            time.sleep(0.5)
+        alive = [p for p in workers if Path(f"/proc/{p}").exists()
+                 and "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]
+        assert alive == []
+    finally:
+        parent.kill()
