@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -80,7 +81,13 @@ def test_an_absurd_load_or_speed_ends_in_touchdown_not_failed(tmp_path, capsys, 
     assert _run(path, out) == 0
     summary = json.loads((out / "linear" / "summary.json").read_text())
     assert summary["verdict"]["status"] == "touchdown"
-    assert "touchdown at t = " in capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert "touchdown at t = " in captured.out
+    warning = (r"msds run: warning: case\.toml: load\.force_n = 1e\+30 N is beyond what the "
+               r"three bearings carry at the current limit, about \d+ N" if "force" in change[1]
+               else r"msds run: warning: case\.toml: operation\.omega_inner_rad_s = 1e\+09 "
+                    r"rad/s is beyond 2000 rad/s")
+    assert re.search(warning, captured.err) is not None, captured.err
 
 
 def test_a_run_replaces_an_earlier_run_whole(tmp_path, capsys):
