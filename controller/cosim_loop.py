@@ -119,11 +119,4 @@ def cosimulation_stability(
         return new
 
     A = np.column_stack([step(e) for e in np.eye(offset)])
-    lam = np.linalg.eigvals(A)
-    j = int(np.argmax(np.abs(lam)))
-    radius = float(abs(lam[j]))
-    return SampledLoopStability(
-        spectral_radius=radius,
-        growth_rate_1_s=float(np.log(radius) / step_s),
-        critical_frequency_hz=float(abs(np.angle(lam[j])) / (2 * np.pi * step_s)),
-    )
+    return SampledLoopStability.of_map(A, step_s)

@@ -57,6 +57,16 @@ class SampledLoopStability:
         """True when the spectral radius is below 1."""
         return self.spectral_radius < 1.0
 
+    @classmethod
+    def of_map(cls, A: np.ndarray, step_s: float) -> SampledLoopStability:
+        """From the one-step map ``A`` (x_k+1 = A x_k) of step ``step_s`` (s)."""
+        lam = np.linalg.eigvals(A)
+        j = int(np.argmax(np.abs(lam)))
+        radius = float(abs(lam[j]))
+        return cls(spectral_radius=radius,
+                   growth_rate_1_s=float(np.log(radius) / step_s),
+                   critical_frequency_hz=float(abs(np.angle(lam[j])) / (2 * np.pi * step_s)))
+
 
 def sampled_loop_stability(
     loop: ConventionalMSDS,
@@ -108,12 +118,4 @@ def sampled_loop_stability(
     if coupling == "explicit":
         force[:, :n] += k_s * BBt
     x_row = np.hstack([Phi, np.zeros((nx, 3 * m))]) + Gamma @ force
-    A = np.vstack([x_row, I_row, D_row, e_row])
-    lam = np.linalg.eigvals(A)
-    j = int(np.argmax(np.abs(lam)))
-    radius = float(abs(lam[j]))
-    return SampledLoopStability(
-        spectral_radius=radius,
-        growth_rate_1_s=float(np.log(radius) / step_s),
-        critical_frequency_hz=float(abs(np.angle(lam[j])) / (2 * np.pi * step_s)),
-    )
+    return SampledLoopStability.of_map(np.vstack([x_row, I_row, D_row, e_row]), step_s)

@@ -153,18 +153,16 @@ def _physics(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from scenarios.runs.interruption import StopRequest
-    from scenarios.runs.plausibility import plausibility_warnings
-    from scenarios.runs.run import prepare, run_scenario
+    from scenarios.runs.run import run_scenario
     from scenarios.runs.scenario_file import load_scenario
 
     scenario = load_scenario(args.scenario)
     out = args.out or Path("out") / scenario.info.name
-    model, _ = prepare(scenario)
-    for warning in plausibility_warnings(scenario, model):
-        print(f"msds run: warning: {warning}", file=sys.stderr)
     with StopRequest().handling_signals() as stop:
         runs = run_scenario(scenario, out, args.backend, show_progress=not args.no_progress,
-                            realtime=args.realtime, stop=stop)
+                            realtime=args.realtime, stop=stop,
+                            warn=lambda line: print(f"msds run: warning: {line}",
+                                                    file=sys.stderr))
     status = 0
     for run in runs:
         s = run.summary

@@ -44,7 +44,7 @@ def check_connections(system: SystemDescription, handles: dict[str, UnitHandle],
         if src[0] == dst[0]:
             raise ValueError(f"{where}: algebraic loop: {'.'.join(src)} feeds "
                              f"{'.'.join(dst)}, an input of the same unit")
-        a, b = _unit_of(src, variable, "output"), _unit_of(dst, variable, "input")
+        a, b = _unit_of(src, variable), _unit_of(dst, variable)
         if a != b and convert.get((src, dst), True):
             raise ValueError(
                 f"{where}: connection {'.'.join(src)} ({a or '1'}) -> {'.'.join(dst)} "
@@ -82,7 +82,7 @@ def _variables(system: SystemDescription, handles: dict[str, UnitHandle]
     return unit_of
 
 
-def _unit_of(end: Endpoint, variable: Callable[[str, str], str], causality: str) -> str:
+def _unit_of(end: Endpoint, variable: Callable[[str, str], str]) -> str:
     unit = variable(*end)
     return "" if unit == "1" else unit
 

@@ -118,19 +118,15 @@ class CoSimulation:
             self._offsets[unit] = n_out
             n_out += len(outputs[unit])
         pairs, self.skipped_connections = connection_pairs(system, self._exists)
-        for (src_unit, src_var), (dst_unit, dst_var) in pairs:  # every endpoint exists
-            if src_unit != "operation":
-                self._locate(f"{src_unit}.{src_var}")
-            self._variable(dst_unit, dst_var, "input")
-        check_connections(system, handles, pairs, self.skipped_connections, settings.order)
         sources: dict[str, list[tuple[int, str, int]]] = {n: [] for n in handles}
-        for (src_unit, src_var), (dst_unit, dst_var) in pairs:
+        for (src_unit, src_var), (dst_unit, dst_var) in pairs:  # raises for a missing end
             if src_unit == "operation":
                 src_index = self.output_names["operation"].index(src_var)
             else:
                 src_index = self._locate(f"{src_unit}.{src_var}")[1]
             vr = self._variable(dst_unit, dst_var, "input")
             sources[dst_unit].append((vr, src_unit, src_index))
+        check_connections(system, handles, pairs, self.skipped_connections, settings.order)
         n_in = sum(len(items) for items in sources.values())
         self._bus = np.zeros(n_out + n_in)
         self.outputs: dict[str, RealPort] = {}

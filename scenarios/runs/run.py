@@ -24,10 +24,12 @@ import json
 import math
 import platform
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from amb_nmcm.capacity import BearingCapacityCurves
 from fmus.model_data.model import MSDSModel, load_model
 from scenarios.analysis.run_analysis import RunAnalysis, analyse_run
 from scenarios.cosim.master import CoSimulation, MasterResult, MasterSettings
@@ -208,7 +210,8 @@ def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str
 
 def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
                  show_progress: bool = True, fmu_dir: Path | None = None,
-                 realtime: bool = False, stop: StopRequest | None = None) -> list[ModelRun]:
+                 realtime: bool = False, stop: StopRequest | None = None,
+                 warn: Callable[[str], None] | None = None) -> list[ModelRun]:
     """Run every AMB model of a scenario and write the results (see module docstring).
 
     The run is written aside and replaces ``out_dir`` whole at the end
@@ -218,21 +221,29 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
     ``realtime``: pace each run's steps to the wall clock at h (one run after the
     other). ``stop``: a signal ends the present run after its step (verdict
     ``interrupted``, what was computed is written) and starts no further one.
+    ``warn``: called with each line of
+    :func:`~scenarios.runs.plausibility.plausibility_warnings` before the runs.
     """
+    from amb_nmcm.capacity import bearing_capacity_curves
+    from scenarios.runs.plausibility import plausibility_warnings
+
     backend = backend or scenario.simulation.backend
     model, system = prepare(scenario)
+    for line in plausibility_warnings(scenario, model) if warn is not None else ():
+        warn(line)
     build_needed_fmus(system, backend, fmu_dir)
     check_fmu_files(system, scenario)  # a bad FMU is refused before anything is written
     check_udp_addresses(system, scenario)  # and so is a bad UDP address
-    pacing = RealTimeSettings(scenario.simulation.step_s) if realtime else None
+    setting = _RunSetting(scenario, model, system, backend, show_progress, fmu_dir,
+                          RealTimeSettings(scenario.simulation.step_s) if realtime else None,
+                          stop, bearing_capacity_curves(model.amb))
     folder = ResultsFolder(out_dir)
     runs: list[ModelRun] = []
     try:
         for amb_model in scenario.info.amb_models:
             if stop is not None and stop.requested:
                 break
-            runs.append(_run_one(scenario, model, system, amb_model, backend, folder.work,
-                                 show_progress, fmu_dir, pacing, stop, runs))
+            runs.append(_run_one(setting, amb_model, folder.work, runs))
     except BaseException:
         if not runs:
             folder.discard()
@@ -243,20 +254,35 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
     return runs
 
 
-def _run_one(scenario: Scenario, model: MSDSModel, system: SystemDescription, amb_model: str,
-             backend: str, out_dir: Path, show_progress: bool, fmu_dir: Path | None,
-             pacing: RealTimeSettings | None, stop: StopRequest | None,
+@dataclass(frozen=True)
+class _RunSetting:
+    """What every AMB model's run of one :func:`run_scenario` call shares."""
+
+    scenario: Scenario
+    model: MSDSModel
+    system: SystemDescription
+    backend: str
+    show_progress: bool
+    fmu_dir: Path | None
+    pacing: RealTimeSettings | None
+    stop: StopRequest | None
+    curves: BearingCapacityCurves  # of the model's AMB, drawn in force_current.png
+
+
+def _run_one(setting: _RunSetting, amb_model: str, out_dir: Path,
              done: list[ModelRun]) -> ModelRun:
     """One AMB model into ``out_dir/<amb_model>``; the summaries first."""
-    from amb_nmcm.capacity import bearing_capacity_curves
     from scenarios.analysis.realtime_figure import FIGURE_NAME, plot_realtime_latency
     from scenarios.analysis.run_figures import write_run_figures
     from scenarios.runs.progress import progress_bar
 
+    scenario, model, system, backend = (setting.scenario, setting.model, setting.system,
+                                        setting.backend)
+    pacing = setting.pacing
     label = f"{scenario.info.name} [{amb_model}, {backend}{', real time' * bool(pacing)}]"
-    with progress_bar(scenario.simulation.n_steps, label, show_progress) as bar:
+    with progress_bar(scenario.simulation.n_steps, label, setting.show_progress) as bar:
         outcome = simulate(scenario, amb_model, backend, model, system, bar.update_to,
-                           fmu_dir, pacing, stop)
+                           setting.fmu_dir, pacing, setting.stop)
         bar.update_to(outcome.result.steps)
     result = outcome.result
     t0 = time.perf_counter()
@@ -284,7 +310,7 @@ def _run_one(scenario: Scenario, model: MSDSModel, system: SystemDescription, am
     figures = []
     if analysis is not None:
         figures = write_run_figures(
-            result.series, analysis, folder, capacity_curves=bearing_capacity_curves(model.amb),
+            result.series, analysis, folder, capacity_curves=setting.curves,
             clearance_m=scenario.simulation.touchdown_clearance_ratio * model.amb.air_gap_m,
             current_limit_a=summary["controller"]["current_limit_a"], skipped=skipped)
     summary["figures"] = [p.name for p in figures] + (
