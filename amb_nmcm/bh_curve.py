@@ -36,10 +36,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from amb_nmcm.parameters import MU_0, SteelBHCurve
+from rotor_fe.compiled_kernel import kernel
 
 __all__ = [
     "M330_50A_FIELD_A_M",
@@ -77,7 +77,7 @@ def m330_50a_flux_density_t() -> NDArray[np.float64]:
     return np.asarray(M330_50A_POLARISATION_T) + MU_0 * np.asarray(M330_50A_FIELD_A_M)
 
 
-@njit(cache=True)
+@kernel
 def h_of_b(b: float, inv_mu: float, coefficient: float, exponent: float) -> float:
     """Field strength H(B) (A/m) of the power law; ``inv_mu = 1/(μ0 μ_r,i)``."""
     mag = abs(b)
@@ -85,14 +85,14 @@ def h_of_b(b: float, inv_mu: float, coefficient: float, exponent: float) -> floa
     return h if b >= 0.0 else -h
 
 
-@njit(cache=True)
+@kernel
 def dh_db(b: float, inv_mu: float, coefficient: float, exponent: float) -> float:
     """Differential reluctivity dH/dB (A/(m·T)) of the power law."""
     mag = abs(b)
     return inv_mu + coefficient * exponent * mag ** (exponent - 1.0)
 
 
-@njit(cache=True)
+@kernel
 def h_and_slope(b: float, inv_mu: float, coefficient: float,
                 exponent: float) -> tuple[float, float]:
     """H(B) and dH/dB for B >= 0 with a single power evaluation (hot path)."""

@@ -41,7 +41,6 @@ instead of seven.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from amb_nmcm.magnetic_circuit import (
@@ -62,6 +61,7 @@ from amb_nmcm.magnetic_circuit import (
     pole_pair_gaps,
 )
 from amb_nmcm.permeances import gap_permeance_curvature, gap_permeance_slope
+from rotor_fe.compiled_kernel import kernel
 
 __all__ = ["OUTPUT_SIZE", "TANGENT_CACHE_SIZE", "bearing_outputs", "bearing_tangent",
            "pair_flux_sensitivity"]
@@ -73,7 +73,7 @@ OUTPUT_SIZE = STATE_SIZE + 6
 TANGENT_CACHE_SIZE = 9
 
 
-@njit(cache=True)
+@kernel
 def pair_flux_sensitivity(phi: float, gap_reluctance: float,
                           c: NDArray[np.float64]) -> tuple[float, float]:
     """dΦ/d(NI) (Wb/A) and dΦ/dR (Wb·H) of a pole pair at its solved flux ``phi``
@@ -86,7 +86,7 @@ def pair_flux_sensitivity(phi: float, gap_reluctance: float,
     return 1.0 / d_phi, -phi * (1.0 + c[_PK] * iron) / d_phi
 
 
-@njit(cache=True)
+@kernel
 def _pole_slopes(m: float, p: float, dp: float, d2p: float, phi: float, dphi: float,
                  dg: float) -> float:
     """df/du of one pole: MMF ``m`` = Φ/P, permeance ``p`` and its two g-derivatives,
@@ -95,7 +95,7 @@ def _pole_slopes(m: float, p: float, dp: float, d2p: float, phi: float, dphi: fl
     return -(m * dp * dm + 0.5 * m * m * d2p * dg)
 
 
-@njit(cache=True)
+@kernel
 def _pair_tangent(k: int, phi: float, pa: float, pb: float, x: float, y: float,
                   c: NDArray[np.float64]) -> tuple[float, float, float, float]:
     """dfx/dx, dfy/dy (N/m), dfx/dI, dfy/dI (N/A) of pole pair k carrying the solved gap
@@ -123,7 +123,7 @@ def _pair_tangent(k: int, phi: float, pa: float, pb: float, x: float, y: float,
     return kxx, kyy, fa_i * ca + fb_i * cb, fa_i * sa + fb_i * sb
 
 
-@njit(cache=True)
+@kernel
 def _pair_with_tangent(k: int, current: float, x: float, y: float, c: NDArray[np.float64]
                        ) -> tuple[float, float, float, float, float, float, float]:
     """Pair k's force fx, fy (N) and face B (T), as
@@ -136,7 +136,7 @@ def _pair_with_tangent(k: int, current: float, x: float, y: float, c: NDArray[np
     return fx, fy, b, kxx, kyy, dfx_di, dfy_di
 
 
-@njit(cache=True)
+@kernel
 def _state_and_tangent(x: float, y: float, ix: float, iy: float, c: NDArray[np.float64]
                        ) -> tuple[tuple[float, float, float, float, float, float, float,
                                         float, float, float],
@@ -155,7 +155,7 @@ def _state_and_tangent(x: float, y: float, ix: float, iy: float, c: NDArray[np.f
     return state, (kx0 + kx1 + kx2 + kx3, ky0 + ky1 + ky2 + ky3, ix0 - ix1, iy2 - iy3)
 
 
-@njit(cache=True)
+@kernel
 def bearing_tangent(x: float, y: float, ix: float, iy: float,
                     c: NDArray[np.float64]) -> tuple[float, float, float, float]:
     """dfx/dx, dfy/dy (N/m) and dfx/di_x, dfy/di_y (N/A) of the bearing at (x, y) m
@@ -163,7 +163,7 @@ def bearing_tangent(x: float, y: float, ix: float, iy: float,
     return _state_and_tangent(x, y, ix, iy, c)[1]
 
 
-@njit(cache=True)
+@kernel
 def bearing_outputs(values: NDArray[np.float64], inputs: NDArray[np.intp],
                     outputs: NDArray[np.intp], c: NDArray[np.float64],
                     cache: NDArray[np.float64], tolerance_m: float,

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import RectBivariateSpline
 
 from amb_nmcm.errors import OperatingPointError
 from amb_nmcm.fem.force_table import FEMForceTable, read_force_table, require_same_bearing
@@ -65,6 +64,10 @@ class FEMMapForceLaw:
         self._gap_m = params.air_gap_m
         x = table.displacement_ratio * params.air_gap_m
         i = table.control_current_a
+        # imported here: scipy.interpolate costs 0.5-1 s to import, which every
+        # AMB FMU would pay at its start, whatever its force law
+        from scipy.interpolate import RectBivariateSpline
+
         self._force = RectBivariateSpline(x, i, table.force_x_n, kx=3, ky=3, s=0)
         self._flux = RectBivariateSpline(x, i, table.flux_density_t[:, :, 0], kx=3, ky=3, s=0)
         self._x_max = float(min(-x[0], x[-1]))

@@ -26,13 +26,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from amb_nmcm.force_interface import BearingEvaluation
 from amb_nmcm.magnetic_circuit import operating_point_status
 from amb_nmcm.operating_point import check_operating_point, check_operating_points
 from amb_nmcm.parameters import MU_0, AMBParameters
+from rotor_fe.compiled_kernel import kernel
 
 __all__ = ["LinearForceLaw", "linear_coefficients", "linear_outputs"]
 
@@ -45,7 +45,7 @@ def linear_coefficients(params: AMBParameters) -> tuple[float, float]:
     return base * ib / g0**2, base * ib**2 / g0**3
 
 
-@njit(cache=True)
+@kernel
 def linear_outputs(values: NDArray[np.float64], inputs: NDArray[np.intp],
                    outputs: NDArray[np.intp], ks: float, ki: float, ib: float, scale: float,
                    gap: float) -> int:

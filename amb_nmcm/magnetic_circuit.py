@@ -66,7 +66,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from amb_nmcm.bh_curve import h_and_slope
@@ -77,6 +76,7 @@ from amb_nmcm.permeances import (
     gap_permeance_slope,
     leakage_permeance,
 )
+from rotor_fe.compiled_kernel import kernel
 
 __all__ = [
     "FLUX_TOLERANCE",
@@ -199,7 +199,7 @@ def circuit_constants(params: AMBParameters, plane: bool = False) -> NDArray[np.
     return c
 
 
-@njit(cache=True)
+@kernel
 def circuit_residual(phi: float, gap_reluctance: float, c: NDArray[np.float64]
                      ) -> tuple[float, float, float, float]:
     """The pair's MMF balance at the gap flux Φ (Wb) for R_g1 + R_g2 (1/H), saturating iron.
@@ -219,7 +219,7 @@ def circuit_residual(phi: float, gap_reluctance: float, c: NDArray[np.float64]
     return required, iron * (1.0 + pk * df_gb) + df_gb, iron, df_gb
 
 
-@njit(cache=True)
+@kernel
 def pole_pair_flux(mmf: float, gap_reluctance: float, c: NDArray[np.float64]) -> float:
     """Gap flux Φ (Wb) of a pole pair for the MMF N·I (A) and R_g1 + R_g2 (1/H).
 
@@ -264,7 +264,7 @@ def pole_pair_flux(mmf: float, gap_reluctance: float, c: NDArray[np.float64]) ->
     return phi
 
 
-@njit(cache=True)
+@kernel
 def pole_pair_gaps(k: int, x: float, y: float, c: NDArray[np.float64]
                    ) -> tuple[float, float, float, float, float, float]:
     """Pole axes and gaps of pair k at rotor position (x, y) m: cos θa, sin θa, cos θb,
@@ -274,7 +274,7 @@ def pole_pair_gaps(k: int, x: float, y: float, c: NDArray[np.float64]
     return ca, sa, cb, sb, c[_G0] - x * ca - y * sa, c[_G0] - x * cb - y * sb
 
 
-@njit(cache=True)
+@kernel
 def _pair(k: int, current: float, x: float, y: float,
           c: NDArray[np.float64]) -> tuple[float, float, float]:
     """Force (N, N) of pole pair k on the rotor and its mean face flux density (T)."""
@@ -282,7 +282,7 @@ def _pair(k: int, current: float, x: float, y: float,
     return fx, fy, b
 
 
-@njit(cache=True)
+@kernel
 def pair_force(k: int, current: float, x: float, y: float, c: NDArray[np.float64]
                ) -> tuple[float, float, float, float, float, float]:
     """Pair k's force fx, fy (N) and mean face flux density (T) for its coil current
@@ -300,7 +300,7 @@ def pair_force(k: int, current: float, x: float, y: float, c: NDArray[np.float64
     return fa * ca + fb * cb, fa * sa + fb * sb, b_face, phi, pa, pb
 
 
-@njit(cache=True)
+@kernel
 def bearing_state(x: float, y: float, ix: float, iy: float,
                   c: NDArray[np.float64]) -> tuple[float, float, float, float, float,
                                                    float, float, float, float, float]:
@@ -316,7 +316,7 @@ def bearing_state(x: float, y: float, ix: float, iy: float,
             i0, i1, i2, i3, b0, b1, b2, b3)
 
 
-@njit(cache=True)
+@kernel
 def bearing_forces(x: float, y: float, ix: float, iy: float,
                    c: NDArray[np.float64]) -> tuple[float, float]:
     """Bearing force (fx, fy) in N on the rotor at (x, y) m for currents (ix, iy) A."""
@@ -324,7 +324,7 @@ def bearing_forces(x: float, y: float, ix: float, iy: float,
     return s[0], s[1]
 
 
-@njit(cache=True)
+@kernel
 def operating_point_status(x: float, y: float, ix: float, iy: float, gap: float) -> int:
     """0 if (x, y, ix, iy) is admissible, 1 if a value is not finite, 2 if the
     eccentricity reaches the gap (the checks of ``check_operating_point``)."""
@@ -335,7 +335,7 @@ def operating_point_status(x: float, y: float, ix: float, iy: float, gap: float)
     return 0
 
 
-@njit(cache=True)
+@kernel
 def bearing_forces_many(x: NDArray[np.float64], y: NDArray[np.float64],
                         ix: NDArray[np.float64], iy: NDArray[np.float64],
                         c: NDArray[np.float64], fx: NDArray[np.float64],
@@ -347,7 +347,7 @@ def bearing_forces_many(x: NDArray[np.float64], y: NDArray[np.float64],
         fy[k] = s[1]
 
 
-@njit(cache=True)
+@kernel
 def bearing_states_many(x: NDArray[np.float64], y: NDArray[np.float64],
                         ix: NDArray[np.float64], iy: NDArray[np.float64],
                         c: NDArray[np.float64], out: NDArray[np.float64]) -> None:

@@ -57,10 +57,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from amb_nmcm.parameters import MU_0, AMBParameters
+from rotor_fe.compiled_kernel import kernel
 
 __all__ = [
     "LeakagePermeance",
@@ -77,7 +77,7 @@ __all__ = [
 _GAUSS_NODES = 24
 
 
-@njit(cache=True)
+@kernel
 def gap_permeance(g: float, area: float, edge_length: float, extent: float,
                   fringing: bool) -> float:
     """Air-gap permeance P_g(g) of one pole (H): main tube + quarter-annulus edges."""
@@ -87,7 +87,7 @@ def gap_permeance(g: float, area: float, edge_length: float, extent: float,
     return p
 
 
-@njit(cache=True)
+@kernel
 def gap_permeance_slope(g: float, area: float, edge_length: float, extent: float,
                         fringing: bool) -> float:
     """dP_g/dg of one pole (H/m), negative."""
@@ -97,7 +97,7 @@ def gap_permeance_slope(g: float, area: float, edge_length: float, extent: float
     return d
 
 
-@njit(cache=True)
+@kernel
 def gap_permeance_curvature(g: float, area: float, edge_length: float, extent: float,
                             fringing: bool) -> float:
     r"""d²P_g/dg² of one pole (H/m²), positive:

@@ -14,10 +14,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from controller.pid import PIDCoefficients, PIDState
+from rotor_fe.compiled_kernel import kernel
 
 __all__ = ["coefficient_vector", "pid_samples", "pid_sample", "state_matrix"]
 
@@ -37,7 +37,7 @@ def state_matrix(state: PIDState) -> NDArray[np.float64]:
     return np.vstack([state.integral_v, state.derivative_v, state.previous_error_v, started])
 
 
-@njit(cache=True)
+@kernel
 def pid_sample(values: NDArray[np.float64], inputs: NDArray[np.intp],
                disturbances: NDArray[np.intp], currents: NDArray[np.intp],
                sampled: NDArray[np.intp],
@@ -102,7 +102,7 @@ def pid_sample(values: NDArray[np.float64], inputs: NDArray[np.intp],
             values[law_gain[k]] = 0.0
 
 
-@njit(cache=True)
+@kernel
 def pid_samples(values: NDArray[np.float64], inputs: NDArray[np.intp],
                 disturbances: NDArray[np.intp], currents: NDArray[np.intp],
                sampled: NDArray[np.intp],

@@ -5,7 +5,10 @@ import closure of its FMU script over the project packages (found by parsing the
 imports, :func:`_runtime_files`) and the data files of the package folders it ships
 (the reference model, ``fmus/model_data/reference_msds.toml``, ships with its reader).
 So the DualRotor ships ``fmus`` and ``rotor_fe``, the AMB ``fmus`` and ``amb_nmcm``,
-the Controller ``fmus`` and ``controller``, each only the modules it imports. A SHA-256
+the Controller ``fmus`` and ``controller``, each only the modules it imports (and so
+the AMB and the Controller ``rotor_fe.compiled_kernel``, the kernels' decorator). Each
+unit's kernels are compiled ahead of time into its staged packages
+(:func:`fmus.kernel_cache.export_unit_kernels`), so the FMU runs without numba. A SHA-256
 over the staged files (relative paths and contents), the FMU scripts, the pythonfmu
 version and the project version is kept in ``<dest>/manifest.json``; the FMUs are rebuilt when it
 changes, when one is missing, or on ``force``. The FMUs are written next to each
@@ -27,6 +30,7 @@ import sys
 import tempfile
 import time
 import uuid
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -35,8 +39,9 @@ from fmus.example_fmus import build_operation_signals, build_pid_board
 from fmus.fmu_binary import FMUBinaryError, compile_shim, install_binaries, runtime_record
 from fmus.fmu_bootstrap import DIGEST_FILE
 from fmus.gcc import CompileError
-from fmus.kernel_cache import warm_kernel_caches
+from fmus.kernel_cache import UNITS, KernelExportError, export_unit_kernels, warm_kernel_caches
 from fmus.model_description import package_version
+from rotor_fe.compiled_kernel import AOT_MANIFEST
 
 __all__ = ["EXAMPLE_FMU", "FMU_SCRIPTS", "SIGNALS_FMU", "FMUBuildError", "build_fmus",
            "build_script_fmus", "default_dest", "fmu_paths", "source_digest"]
@@ -223,6 +228,10 @@ def _stage(root: Path, scripts: dict[str, Path], stage: Path
         for where in (project, folder):
             shutil.copy2(root / "fmus" / _BOOTSTRAP, where / f"{_BOOTSTRAP_MODULE}.py")
         own.update((root / "fmus" / _BOOTSTRAP).read_bytes())
+        if name in UNITS:
+            _export_kernels(project, name)
+            if (project / AOT_MANIFEST).is_file():
+                own.update((project / AOT_MANIFEST).read_bytes())
         (project / DIGEST_FILE).write_text(own.hexdigest() + "\n", encoding="ascii")
         script_paths[name] = Path(shutil.copy2(script, folder / script.name))
         staged[f"fmus/{script.name}"] = script_paths[name]
@@ -230,6 +239,17 @@ def _stage(root: Path, scripts: dict[str, Path], stage: Path
     for rel, path in _sources(root):  # the bootstrap, the shim, the tools
         staged.setdefault(rel, path)
     return projects, script_paths, _digest(sorted(staged.items()))
+
+
+def _export_kernels(project: Path, name: str) -> None:
+    """Compile the unit's kernels ahead of time into its staged packages, if this
+    machine can (:func:`fmus.kernel_cache.export_unit_kernels`); otherwise warn: the
+    FMU then compiles them with numba at its first run, once per machine."""
+    try:
+        export_unit_kernels(project, name)
+    except KernelExportError as exc:
+        warnings.warn(f"{exc}; the {name} FMU will compile its kernels with numba at its "
+                      "first run", stacklevel=3)
 
 
 def _import_units() -> None:

@@ -24,8 +24,9 @@ import sys
 import tempfile
 import threading
 
-__all__ = ["DIGEST_FILE", "SHIPPED_PACKAGES", "forget_deleted_packages", "prepare_packages",
-           "report_error_status", "share_packages", "stable_packages", "take_error_status"]
+__all__ = ["DIGEST_FILE", "KERNEL_FILES", "SHIPPED_PACKAGES", "forget_deleted_packages",
+           "prepare_packages", "report_error_status", "share_packages", "stable_packages",
+           "take_error_status"]
 
 #: File at the resources root naming the content of the FMU's packages (written by the
 #: build): the key of their stable copy.
@@ -36,6 +37,9 @@ _STABLE: dict[str, str] = {}
 
 #: Top-level packages the FMUs ship in their ``resources`` folder (each FMU a part).
 SHIPPED_PACKAGES = ("pythonfmu", "fmus", "rotor_fe", "amb_nmcm", "controller")
+#: Name start of the files of the ahead-of-time compiled kernels at the resources root
+#: (``rotor_fe.compiled_kernel.AOT_MODULE``: the extension module and its manifest).
+KERNEL_FILES = "msds_kernels"
 
 
 #: FMI status of the last unit error, per thread: the channel from the slave to the FMU's
@@ -92,8 +96,9 @@ def stable_packages(resources: str) -> str:
 
     The packages are copied once per content (the build's :data:`DIGEST_FILE`) to
     ``$MSDS_FMU_CACHE``, ``$XDG_CACHE_HOME/msds-cosim/fmu-packages`` or
-    ``~/.cache/msds-cosim/fmu-packages`` (or a folder in the temporary directory): the
-    compiled kernels numba caches next to them then serve every later process and
+    ``~/.cache/msds-cosim/fmu-packages`` (or a folder in the temporary directory), with
+    the ahead-of-time compiled kernels (:data:`KERNEL_FILES`); where those are missing,
+    the machine code numba caches next to the copy serves every later process and
     every later extraction of the FMU, instead of compiling for seconds at each
     instantiation. ``resources`` itself if there is no digest or no writable place.
     """
@@ -114,6 +119,9 @@ def stable_packages(resources: str) -> str:
             for package in packages:
                 shutil.copytree(os.path.join(resources, package), os.path.join(partial, package),
                                 ignore=shutil.ignore_patterns("__pycache__"))
+            for name in os.listdir(resources):
+                if name.startswith(KERNEL_FILES):
+                    shutil.copy2(os.path.join(resources, name), partial)
             shutil.copy2(os.path.join(resources, DIGEST_FILE), partial)
             os.replace(partial, target)
         except OSError:

@@ -35,10 +35,10 @@ FMU) leaves ``i_limit`` at 0: its current is then used as it is.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from fmus.ports import CoSimUnit, Port, input_
+from rotor_fe.compiled_kernel import kernel
 
 __all__ = ["AMB_AXES", "InterfaceCoupling", "affine_forces", "coupling_ports",
            "predicted_currents"]
@@ -79,7 +79,7 @@ def coupling_ports() -> list[Port]:
     return ports
 
 
-@njit(cache=True)
+@kernel
 def predicted_currents(values: NDArray[np.float64], x_now: NDArray[np.float64],
               idx: NDArray[np.intp], limit_vr: int, out: NDArray[np.float64]) -> None:
     """:meth:`InterfaceCoupling.currents`, compiled, into ``out`` (A); ``idx`` rows:
@@ -93,7 +93,7 @@ def predicted_currents(values: NDArray[np.float64], x_now: NDArray[np.float64],
             out[k] = min(max(predicted, -limit), limit)
 
 
-@njit(cache=True)
+@kernel
 def affine_forces(values: NDArray[np.float64], x_now: NDArray[np.float64], idx: NDArray[np.intp],
             nominal: NDArray[np.float64], currents: NDArray[np.float64],
             out: NDArray[np.float64]) -> None:

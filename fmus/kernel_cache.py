@@ -1,18 +1,24 @@
-"""Compile the FMUs' kernels once, at build time, into the cache every later process uses.
+"""Compile the FMUs' kernels once, at build time, so that no FMU compiles when it runs.
 
-numba compiles a kernel at its first call and, with ``cache=True``, keeps the machine
-code next to the module. An FMU's modules live in a stable copy per content
-(:func:`fmus.fmu_bootstrap.stable_packages`), so one compilation serves every later
-instantiation; :func:`warm_kernel_caches` does it right after the build, in a fresh
-process that loads the FMUs as a host does (fmpy, the project not importable), running
-each unit a few steps in every variant whose kernels differ (the AMB with both force
-laws, the rotor with both couplings). A first instantiation then takes well under a
-second instead of the seconds of compiling.
+Two steps, both in fresh processes that see only the FMU's packages:
+
+1. :func:`export_unit_kernels`, on each FMU's staged packages before they are zipped:
+   :mod:`fmus.kernel_export` runs the unit in every variant of :data:`VARIANTS` and
+   compiles the kernels it called ahead of time (``numba.pycc``) into an extension
+   module the FMU ships (:mod:`rotor_fe.compiled_kernel`). An FMU then starts without
+   importing numba, on any machine with the same Python.
+2. :func:`warm_kernel_caches`, on the built FMUs: runs each in every variant through
+   fmpy, as a host does. With the compiled kernels this only checks that they load;
+   without them (no C compiler at build time, FMUs of one's own scripts) numba compiles
+   and caches its machine code next to the FMU's stable package copy
+   (:func:`fmus.fmu_bootstrap.stable_packages`), so one compilation serves every later
+   instantiation.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -20,7 +26,8 @@ import textwrap
 import time
 from pathlib import Path
 
-__all__ = ["VARIANTS", "warm_kernel_caches"]
+__all__ = ["UNITS", "VARIANTS", "KernelExportError", "export_unit_kernels",
+           "warm_kernel_caches"]
 
 #: Start values per FMU run by the warm-up (every combination that compiles other kernels).
 VARIANTS: dict[str, tuple[dict[str, object], ...]] = {
@@ -30,6 +37,100 @@ VARIANTS: dict[str, tuple[dict[str, object], ...]] = {
     "AMB": ({"model": "nmcm", "x": 1e-5, "i_x": 0.5}, {"model": "linear", "x": 1e-5}),
     "Controller": ({"x_amb1": 1e-5},),
 }
+
+#: Unit class (``module:Class``) of each FMU whose kernels are compiled ahead of time.
+UNITS: dict[str, str] = {
+    "DualRotor": "fmus.dual_rotor_unit:DualRotorUnit",
+    "AMB": "fmus.amb_unit:AMBUnit",
+    "Controller": "fmus.controller_unit:ControllerUnit",
+}
+
+
+class KernelExportError(RuntimeError):
+    """The kernels could not be compiled ahead of time (no C compiler, numba error)."""
+
+
+def _export_key(packages: Path, name: str, script: Path) -> str:
+    """SHA-256 of everything the compiled kernels are made from: the staged files, the
+    unit and its variants, the export script, numba's version and the Python."""
+    import hashlib
+    import importlib.metadata
+    import sysconfig
+
+    key = hashlib.sha256()
+    key.update(f"{UNITS[name]}\0{VARIANTS.get(name)!r}\0{sys.version}\0"
+               f"{sysconfig.get_config_var('EXT_SUFFIX')}\0"
+               f"numba {importlib.metadata.version('numba')}\0".encode())
+    key.update(script.read_bytes())
+    for path in sorted(p for p in packages.rglob("*") if p.is_file()
+                       and "__pycache__" not in p.parts):
+        data = path.read_bytes()
+        key.update(f"{path.relative_to(packages).as_posix()}\0{len(data)}\0".encode())
+        key.update(data)
+    return key.hexdigest()
+
+
+def _compiled_store() -> Path:
+    """Where compiled kernels are kept between builds, by :func:`_export_key`."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "msds-cosim" / "compiled-kernels"
+
+
+def _compile(packages: Path, name: str, script: Path, timeout_s: float) -> None:
+    import json
+
+    variants = json.dumps(list(VARIANTS.get(name, ({},))))
+    with tempfile.TemporaryDirectory(prefix="msds_aot_") as cache:
+        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+        env["NUMBA_CACHE_DIR"] = cache
+        try:
+            done = subprocess.run([sys.executable, "-I", "-B", str(script), str(packages),
+                                   UNITS[name], variants], cwd=cache, env=env,
+                                  capture_output=True, text=True, timeout=timeout_s,
+                                  check=False)
+        except subprocess.TimeoutExpired:
+            raise KernelExportError(f"compiling the {name} kernels took over {timeout_s:g} s"
+                                    ) from None
+    if done.returncode != 0:
+        tail = (done.stderr or done.stdout).strip().splitlines()[-3:]
+        raise KernelExportError(f"compiling the {name} kernels failed: " + " | ".join(tail))
+
+
+def export_unit_kernels(packages: Path, name: str, timeout_s: float = 600.0) -> list[str]:
+    """Compile the kernels of FMU ``name`` (a key of :data:`UNITS`) into ``packages``.
+
+    ``packages``: the FMU's staged packages (its ``resources`` to be). Runs
+    :mod:`fmus.kernel_export` in a fresh, isolated process (numba's cache in a
+    temporary folder, no byte code written), unless the same files were compiled
+    before by the same numba and Python (:func:`_export_key`): then the kept result is
+    copied (``$XDG_CACHE_HOME/msds-cosim/compiled-kernels``). Returns the qualified
+    names of the kernels compiled. Raises :class:`KernelExportError` with the
+    process's last output.
+    """
+    import json
+
+    from rotor_fe.compiled_kernel import AOT_MANIFEST, AOT_MODULE
+
+    packages = Path(packages)
+    script = Path(__file__).with_name("kernel_export.py")
+    kept = _compiled_store() / _export_key(packages, name, script)
+    if (kept / AOT_MANIFEST).is_file():
+        for path in kept.iterdir():
+            shutil.copy2(path, packages / path.name)
+    else:
+        _compile(packages, name, script, timeout_s)
+        partial = kept.with_name(f"{kept.name}.{os.getpid()}.part")
+        try:  # keep it for the next build; a store that cannot be written is no error
+            partial.mkdir(parents=True, exist_ok=True)
+            for path in packages.iterdir():
+                if path.is_file() and path.name.startswith(AOT_MODULE):
+                    shutil.copy2(path, partial / path.name)
+            os.replace(partial, kept)
+        except OSError:
+            shutil.rmtree(partial, ignore_errors=True)
+    manifest = json.loads((packages / AOT_MANIFEST).read_text(encoding="utf-8"))
+    return sorted(manifest["kernels"])
+
 
 _SCRIPT = textwrap.dedent("""
     import json, sys

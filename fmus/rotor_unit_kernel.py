@@ -14,10 +14,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from fmus.interface_coupling import affine_forces, predicted_currents
+from rotor_fe.compiled_kernel import kernel
 from rotor_fe.step_kernel import advance_step
 
 __all__ = ["NON_FINITE_SPEED", "OK", "rotor_unit_step"]
@@ -25,7 +25,7 @@ __all__ = ["NON_FINITE_SPEED", "OK", "rotor_unit_step"]
 OK, NON_FINITE_SPEED = 0, 1
 
 
-@njit(cache=True)
+@kernel
 def rotor_unit_step(values: NDArray[np.float64], scalars_vr: NDArray[np.intp],
                     force_vr: NDArray[np.intp], out_vr: NDArray[np.intp], jacobian: bool,
                     current_idx: NDArray[np.intp], force_idx: NDArray[np.intp],

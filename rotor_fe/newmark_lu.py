@@ -36,8 +36,9 @@ factorisations.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
+
+from rotor_fe.compiled_kernel import kernel
 
 __all__ = ["BUILT_INNER", "BUILT_OUTER", "FACTORISATIONS", "TOLERANCE", "factor_operator",
            "index_size", "newmark_lu_step", "operator_arrays", "update_operator"]
@@ -84,7 +85,7 @@ def operator_arrays(M: NDArray, C: NDArray, G_inner: NDArray, G_outer: NDArray, 
     return mats, index, state
 
 
-@njit(cache=True)
+@kernel
 def factor_operator(mats: NDArray[np.float64], index: NDArray[np.intp],
                     state: NDArray[np.float64], wi: float, wo: float) -> None:
     """Build D at (wi, wo) (rad/s) and the LU factors of ``M + gamma h D + beta h^2 K``
@@ -141,7 +142,7 @@ def factor_operator(mats: NDArray[np.float64], index: NDArray[np.intp],
     state[FACTORISATIONS] += 1.0
 
 
-@njit(cache=True)
+@kernel
 def update_operator(mats: NDArray[np.float64], index: NDArray[np.intp],
                     state: NDArray[np.float64], wi: float, wo: float) -> None:
     """Refactorise if a speed moved more than the tolerance from the built one."""
@@ -150,7 +151,7 @@ def update_operator(mats: NDArray[np.float64], index: NDArray[np.intp],
         factor_operator(mats, index, state, wi, wo)
 
 
-@njit(cache=True)
+@kernel
 def newmark_lu_step(x: NDArray[np.float64], f: NDArray[np.float64],
                     work: NDArray[np.float64], mats: NDArray[np.float64],
                     index: NDArray[np.intp], state: NDArray[np.float64]) -> None:

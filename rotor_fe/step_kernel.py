@@ -14,9 +14,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
+from rotor_fe.compiled_kernel import kernel
 from rotor_fe.newmark_lu import newmark_lu_step, update_operator
 
 __all__ = ["ANGLE_STATE_SIZE", "advance_step", "angle_state", "rotor_angle_advance"]
@@ -35,7 +35,7 @@ def angle_state(anchor_angle_rad: float, omega_rad_s: float, alpha_rad_s2: float
                      float(anchor_step)])
 
 
-@njit(cache=True)
+@kernel
 def rotor_angle_advance(a: NDArray[np.float64], step: int, omega: float, h: float) -> float:
     """:meth:`rotor_fe.transient.RotorAngle.advance` on the state array ``a``."""
     if omega != a[_OMEGA]:
@@ -55,7 +55,7 @@ def rotor_angle_advance(a: NDArray[np.float64], step: int, omega: float, h: floa
     return a[_ANGLE]
 
 
-@njit(cache=True)
+@kernel
 def advance_step(x: NDArray[np.float64], mats: NDArray[np.float64], index: NDArray[np.intp],
                  op_state: NDArray[np.float64], f: NDArray[np.float64],
                  work: NDArray[np.float64], step: int, h: float,

@@ -27,8 +27,9 @@ from fmus.dual_rotor_unit import DualRotorUnit
 PROJECT = ("rotor_fe", "amb_nmcm", "controller", "fmus", "scenarios")
 #: The project packages each FMU must ship, and no other.
 UNITS = {"DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit}
-SHIPS = {"DualRotor": {"fmus", "rotor_fe"}, "AMB": {"fmus", "amb_nmcm"},
-         "Controller": {"fmus", "controller"}}
+#: (every kernel module imports rotor_fe.compiled_kernel, the ahead-of-time switch)
+SHIPS = {"DualRotor": {"fmus", "rotor_fe"}, "AMB": {"fmus", "amb_nmcm", "rotor_fe"},
+         "Controller": {"fmus", "controller", "rotor_fe"}}
 
 
 def _shipped_modules(path) -> dict[str, str]:
@@ -60,6 +61,9 @@ def _project_imports(source: str) -> set[str]:
 def test_each_fmu_ships_only_the_packages_its_unit_imports(built_fmus, name):
     modules = _shipped_modules(built_fmus[name])
     assert {m.split(".")[0] for m in modules} == SHIPS[name]
+    if name != "DualRotor":  # of rotor_fe, only the kernel switch
+        assert {m for m in modules if m.startswith("rotor_fe")} == {
+            "rotor_fe", "rotor_fe.compiled_kernel"}
     assert not any(m.startswith("scenarios") for m in modules)
     assert "fmus.build" not in modules
     # self-contained: every project import of a shipped module is shipped (as a
