@@ -99,7 +99,8 @@ def main(runs: int) -> None:
         jit_dir.mkdir()
         jit = [without_compiled_kernels(p, jit_dir) for p in compiled]
         first = start_once(jit, tmp)  # numba compiles and caches once
-        print(f"numba cache: first start, compiling: {first['fmus_s']:.2f} s")
+        print(f"numba cache: first start (compiles, unless an earlier run cached it): "
+              f"{first['fmus_s']:.2f} s")
         results: dict[str, list[dict]] = {"compiled": [], "numba cache": []}
         for _ in range(runs):
             results["compiled"].append(start_once(compiled, tmp))

@@ -6,7 +6,8 @@ Two steps, both in fresh processes that see only the FMU's packages:
    :mod:`fmus.kernel_export` runs the unit in every variant of :data:`VARIANTS` and
    compiles the kernels it called ahead of time (``numba.pycc``) into an extension
    module the FMU ships (:mod:`rotor_fe.compiled_kernel`). An FMU then starts without
-   importing numba, on any machine with the same Python.
+   importing numba, on any machine with the same Python. The result is kept between
+   builds, keyed by every file it is made from (:func:`_export_key`).
 2. :func:`warm_kernel_caches`, on the built FMUs: runs each in every variant through
    fmpy, as a host does. With the compiled kernels this only checks that they load;
    without them (no C compiler at build time, FMUs of one's own scripts) numba compiles
