@@ -13,9 +13,11 @@ true once a Jacobi master is stable and close to Gauss-Seidel (the units' interf
 coupling of issue 10, item 1); with force-only coupling Jacobi saturates the current
 and this test fails.
 
-The engines' 1 s runs are made once (fmpy.ssp in a second process, alongside
-libcosim and the master runs, to keep the test time down); the 0.2 s comparison uses
-their first 2000 steps, which do not depend on the stop time.
+The engines' 1 s runs are made once, in a second process started fresh (alongside the
+master runs, to keep the test time down), as a user's engine runs the FMUs: with their
+ahead-of-time compiled kernels, numba never imported in that process (the master runs
+them in this process with numba's kernels: the comparison is also one of the two). The
+0.2 s comparison uses their first 2000 steps, which do not depend on the stop time.
 """
 
 from __future__ import annotations
@@ -66,16 +68,23 @@ def runs(ssp_fmu_dir, tmp_path_factory):
     spawn = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(1, mp_context=spawn) as pool:
         fmpy_run = pool.submit(run_fmpy_ssp, str(ssp), FIT_S)
+        libcosim_run = pool.submit(run_libcosim, str(ssp), FIT_S)
+        numba_there = pool.submit(eval, "'numba' in __import__('sys').modules")
         found = {
             "ssp": ssp, "system": system, "model": model,
             "jacobi": run_model(jacobi, AMB_MODEL, "fmu", model, system,
                                 fmu_dir=ssp_fmu_dir)[0],
             "gauss-seidel": run_model(_fig9("gauss-seidel", FIT_S), AMB_MODEL, "fmu", model,
                                       system, fmu_dir=ssp_fmu_dir)[0],
-            "libcosim": run_libcosim(ssp, FIT_S),
         }
         found["fmpy.ssp"] = fmpy_run.result()
+        found["libcosim"] = libcosim_run.result()
+        found["numba in the engines' process"] = numba_there.result()
     return found
+
+
+def test_the_engines_ran_the_fmus_compiled_kernels(runs):
+    assert runs["numba in the engines' process"] is False
 
 
 def _compared_channels(system) -> list[str]:
