@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import subprocess
 import sys
 import textwrap
@@ -71,11 +72,16 @@ def _unit_outputs(name: str, start: dict) -> np.ndarray:
 @pytest.fixture(scope="module")
 def host_run(built_fmus, tmp_path_factory):
     runs = [(name, str(built_fmus[name]), list(VARIANTS[name])) for name in UNITS]
+    # an empty package cache, as on a machine that never ran these FMUs: the stable copy
+    # of each FMU's packages is made from the FMU itself, compiled kernels included
+    cache = tmp_path_factory.mktemp("package_cache")
+    env = {**os.environ, "MSDS_FMU_CACHE": str(cache)}
     done = subprocess.run([sys.executable, "-I", "-c", _HOST, json.dumps(runs)],
                           cwd=tmp_path_factory.mktemp("host"), capture_output=True, text=True,
-                          timeout=600, check=False)
+                          timeout=600, check=False, env=env)
     assert done.returncode == 0, done.stderr[-2000:]
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    return {**json.loads(done.stdout.strip().splitlines()[-1]),
+            "copies": sorted(p.parent.name for p in cache.glob(f"*/{AOT_MANIFEST}"))}
 
 
 @pytest.mark.parametrize("name", list(UNITS))
@@ -96,6 +102,7 @@ def test_each_unit_fmu_ships_its_entry_kernels_compiled(built_fmus, name):
 
 def test_a_host_runs_the_three_fmus_without_importing_numba(host_run):
     assert host_run["numba"] is False
+    assert len(host_run["copies"]) == 3  # one package copy per FMU, kernels with it
     flags = [f for values in host_run["compiled"].values() for f in values]
     assert len(flags) > 20 and any(flags)
     modules = {m for m, values in host_run["compiled"].items() if values}
