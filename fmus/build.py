@@ -12,7 +12,8 @@ unit's kernels are compiled ahead of time into its staged packages
 over the staged files (relative paths and contents), the FMU scripts, the pythonfmu
 version and the project version is kept in ``<dest>/manifest.json``; the FMUs are rebuilt when it
 changes, when one is missing, or on ``force``. The FMUs are written next to each
-other and replaced atomically, the manifest last.
+other and replaced atomically, the manifest last. After a build, the cache entries no
+FMU used for 30 days are removed (:mod:`fmus.cache_pruning`).
 
 The model description is generated in this process from the imported unit classes
 (pythonfmu instantiates each slave): after editing a unit, build in a fresh process.
@@ -35,6 +36,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from fmus.cache_pruning import prune_caches
 from fmus.example_fmus import build_operation_signals, build_pid_board
 from fmus.fmu_binary import FMUBinaryError, compile_shim, install_binaries, runtime_record
 from fmus.fmu_bootstrap import DIGEST_FILE
@@ -399,6 +401,7 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
     (dest / _MANIFEST).unlink(missing_ok=True)
     started = time.perf_counter()
     paths, digest = _build_all(REPO_ROOT, dest)
+    pruned = prune_caches()  # the caches' entries no FMU used for 30 days
     manifest = {
         "sha256": digest,
         "pythonfmu": pythonfmu.__version__,
@@ -407,6 +410,7 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
         "example": EXAMPLE_FMU,
         "signals": SIGNALS_FMU,
         "build_time_s": round(time.perf_counter() - started, 3),
+        "pruned_cache_folders": len(pruned),
     }
     (dest / _MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
     return paths

@@ -24,9 +24,9 @@ import sys
 import tempfile
 import threading
 
-__all__ = ["DIGEST_FILE", "KERNEL_FILES", "SHIPPED_PACKAGES", "forget_deleted_packages",
-           "prepare_packages", "report_error_status", "share_packages", "stable_packages",
-           "take_error_status"]
+__all__ = ["DIGEST_FILE", "KERNEL_FILES", "SHIPPED_PACKAGES", "cache_roots",
+           "forget_deleted_packages", "mark_used", "prepare_packages", "report_error_status",
+           "share_packages", "stable_packages", "take_error_status"]
 
 #: File at the resources root naming the content of the FMU's packages (written by the
 #: build): the key of their stable copy.
@@ -79,7 +79,7 @@ def prepare_packages(resources: str, script: str = "") -> None:
     share_packages(folder)
 
 
-def _cache_roots() -> list[str]:
+def cache_roots() -> list[str]:
     """Where stable package copies may live, in order of preference."""
     roots = []
     if os.environ.get("MSDS_FMU_CACHE"):
@@ -89,6 +89,15 @@ def _cache_roots() -> list[str]:
     roots.append(os.path.join(tempfile.gettempdir(), f"msds-cosim-{os.getuid()}",
                               "fmu-packages"))
     return roots
+
+
+def mark_used(copy: str) -> None:
+    """Stamp a stable package copy as used now (its :data:`DIGEST_FILE`'s modification
+    time: what ``fmus.cache_pruning`` judges its age by)."""
+    try:
+        os.utime(os.path.join(copy, DIGEST_FILE))
+    except OSError:
+        pass
 
 
 def stable_packages(resources: str) -> str:
@@ -108,9 +117,10 @@ def stable_packages(resources: str) -> str:
     except OSError:
         return resources
     packages = [p for p in SHIPPED_PACKAGES if os.path.isdir(os.path.join(resources, p))]
-    for root in _cache_roots():
+    for root in cache_roots():
         target = os.path.join(root, digest)
         if os.path.isfile(os.path.join(target, DIGEST_FILE)):
+            mark_used(target)
             return target
         partial = f"{target}.{os.getpid()}.part"
         try:
@@ -124,6 +134,7 @@ def stable_packages(resources: str) -> str:
                     shutil.copy2(os.path.join(resources, name), partial)
             shutil.copy2(os.path.join(resources, DIGEST_FILE), partial)
             os.replace(partial, target)
+            mark_used(target)
         except OSError:
             shutil.rmtree(partial, ignore_errors=True)
             if os.path.isfile(os.path.join(target, DIGEST_FILE)):  # another process won

@@ -18,6 +18,7 @@ Two steps, both in fresh processes that see only the FMU's packages:
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import subprocess
@@ -27,7 +28,7 @@ import textwrap
 import time
 from pathlib import Path
 
-__all__ = ["UNITS", "VARIANTS", "KernelExportError", "export_unit_kernels",
+__all__ = ["UNITS", "VARIANTS", "KernelExportError", "compiled_store", "export_unit_kernels",
            "warm_kernel_caches"]
 
 #: Start values per FMU run by the warm-up (every combination that compiles other kernels).
@@ -71,7 +72,7 @@ def _export_key(packages: Path, name: str, script: Path) -> str:
     return key.hexdigest()
 
 
-def _compiled_store() -> Path:
+def compiled_store() -> Path:
     """Where compiled kernels are kept between builds, by :func:`_export_key`."""
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "msds-cosim" / "compiled-kernels"
@@ -114,8 +115,10 @@ def export_unit_kernels(packages: Path, name: str, timeout_s: float = 600.0) -> 
 
     packages = Path(packages)
     script = Path(__file__).with_name("kernel_export.py")
-    kept = _compiled_store() / _export_key(packages, name, script)
+    kept = compiled_store() / _export_key(packages, name, script)
     if (kept / AOT_MANIFEST).is_file():
+        with contextlib.suppress(OSError):
+            os.utime(kept / AOT_MANIFEST)  # its last use (fmus.cache_pruning)
         for path in kept.iterdir():
             shutil.copy2(path, packages / path.name)
     else:

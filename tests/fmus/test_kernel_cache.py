@@ -37,7 +37,7 @@ def test_kept_kernels_are_copied_instead_of_compiled(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     root = _packages(tmp_path)
     script = kernel_cache.Path(kernel_cache.__file__).with_name("kernel_export.py")
-    kept = kernel_cache._compiled_store() / kernel_cache._export_key(root, "AMB", script)
+    kept = kernel_cache.compiled_store() / kernel_cache._export_key(root, "AMB", script)
     kept.mkdir(parents=True)
     (kept / AOT_MANIFEST).write_text(json.dumps({"kernels": {"b.k": "b__k", "a.k": "a__k"}}))
     (kept / "msds_kernels.so").write_bytes(b"compiled")

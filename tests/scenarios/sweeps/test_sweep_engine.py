@@ -165,7 +165,10 @@ def _alive(pid: int) -> bool:
 
 
 _INTERRUPTED_SWEEP = """
-import sys
+import signal, sys
+# Ctrl-C as in a terminal's foreground job: a test session started in the background
+# of a non-interactive shell would otherwise pass SIGINT on ignored (POSIX)
+signal.signal(signal.SIGINT, signal.default_int_handler)
 from scenarios.sweeps.engine import PointSpec, run_points
 from tests.scenarios import sweep_tasks
 out, pid_dir = sys.argv[1], sys.argv[2]
