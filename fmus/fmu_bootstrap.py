@@ -24,7 +24,7 @@ import sys
 import tempfile
 import threading
 
-__all__ = ["DIGEST_FILE", "KERNEL_FILES", "SHIPPED_PACKAGES", "cache_roots",
+__all__ = ["DIGEST_FILE", "KERNEL_FILES", "SHIPPED_PACKAGES", "cache_homes", "cache_roots",
            "forget_deleted_packages", "mark_used", "prepare_packages", "report_error_status",
            "share_packages", "stable_packages", "take_error_status"]
 
@@ -79,16 +79,19 @@ def prepare_packages(resources: str, script: str = "") -> None:
     share_packages(folder)
 
 
+def cache_homes() -> list[str]:
+    """The project's cache folders, in order of preference:
+    ``$XDG_CACHE_HOME/msds-cosim`` (default ``~/.cache/msds-cosim``), then
+    ``msds-cosim-<uid>`` in the temporary directory (where the first is not writable)."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return [os.path.join(base, "msds-cosim"),
+            os.path.join(tempfile.gettempdir(), f"msds-cosim-{os.getuid()}")]
+
+
 def cache_roots() -> list[str]:
     """Where stable package copies may live, in order of preference."""
-    roots = []
-    if os.environ.get("MSDS_FMU_CACHE"):
-        roots.append(os.environ["MSDS_FMU_CACHE"])
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    roots.append(os.path.join(base, "msds-cosim", "fmu-packages"))
-    roots.append(os.path.join(tempfile.gettempdir(), f"msds-cosim-{os.getuid()}",
-                              "fmu-packages"))
-    return roots
+    roots = [os.environ["MSDS_FMU_CACHE"]] if os.environ.get("MSDS_FMU_CACHE") else []
+    return roots + [os.path.join(home, "fmu-packages") for home in cache_homes()]
 
 
 def mark_used(copy: str) -> None:

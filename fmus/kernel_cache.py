@@ -28,6 +28,8 @@ import textwrap
 import time
 from pathlib import Path
 
+from fmus.fmu_bootstrap import cache_homes
+
 __all__ = ["UNITS", "VARIANTS", "KernelExportError", "compiled_store", "export_unit_kernels",
            "warm_kernel_caches"]
 
@@ -52,6 +54,12 @@ class KernelExportError(RuntimeError):
     """The kernels could not be compiled ahead of time (no C compiler, numba error)."""
 
 
+def _host_env() -> dict[str, str]:
+    """This process's environment without the variables that would let a child
+    process import the project from elsewhere than the FMU's packages."""
+    return {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+
+
 def _export_key(packages: Path, name: str, script: Path) -> str:
     """SHA-256 of everything the compiled kernels are made from: the staged files, the
     unit and its variants, the export script, numba's version and the Python."""
@@ -74,8 +82,7 @@ def _export_key(packages: Path, name: str, script: Path) -> str:
 
 def compiled_store() -> Path:
     """Where compiled kernels are kept between builds, by :func:`_export_key`."""
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "msds-cosim" / "compiled-kernels"
+    return Path(cache_homes()[0]) / "compiled-kernels"
 
 
 def _compile(packages: Path, name: str, script: Path, timeout_s: float) -> None:
@@ -83,7 +90,7 @@ def _compile(packages: Path, name: str, script: Path, timeout_s: float) -> None:
 
     variants = json.dumps(list(VARIANTS.get(name, ({},))))
     with tempfile.TemporaryDirectory(prefix="msds_aot_") as cache:
-        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+        env = _host_env()
         env["NUMBA_CACHE_DIR"] = cache
         try:
             done = subprocess.run([sys.executable, "-I", "-B", str(script), str(packages),
@@ -154,7 +161,7 @@ def warm_kernel_caches(paths: dict[str, Path], timeout_s: float = 600.0) -> floa
     import json
 
     runs = [(str(path), list(VARIANTS.get(name, ({},)))) for name, path in paths.items()]
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env = _host_env()
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="msds_warm_") as cwd:
         done = subprocess.run([sys.executable, "-c", _SCRIPT, json.dumps(runs)], cwd=cwd,

@@ -20,13 +20,13 @@ import ctypes
 import functools
 import hashlib
 import os
-import tempfile
 import uuid
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from fmus.fmu_bootstrap import cache_homes
 from fmus.gcc import CompileError, compile_shared_library
 
 __all__ = ["CALLS", "FMIExchange", "exchange_library"]
@@ -48,9 +48,7 @@ class _Unit(ctypes.Structure):
 
 
 def _cache_folders() -> list[Path]:
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return [Path(base) / "msds-cosim" / "master",
-            Path(tempfile.gettempdir()) / f"msds-cosim-{os.getuid()}" / "master"]
+    return [Path(home) / "master" for home in cache_homes()]
 
 
 @functools.cache
