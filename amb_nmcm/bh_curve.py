@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from amb_nmcm.parameters import MU_0, SteelBHCurve
-from rotor_fe.compiled_kernel import kernel
+from kernels.compiled_kernel import kernel
 
 __all__ = [
     "M330_50A_FIELD_A_M",

@@ -61,7 +61,7 @@ from amb_nmcm.magnetic_circuit import (
     pole_pair_gaps,
 )
 from amb_nmcm.permeances import gap_permeance_curvature, gap_permeance_slope
-from rotor_fe.compiled_kernel import kernel
+from kernels.compiled_kernel import kernel
 
 __all__ = ["OUTPUT_SIZE", "TANGENT_CACHE_SIZE", "bearing_outputs", "bearing_tangent",
            "pair_flux_sensitivity"]

@@ -32,7 +32,7 @@ from amb_nmcm.force_interface import BearingEvaluation
 from amb_nmcm.magnetic_circuit import operating_point_status
 from amb_nmcm.operating_point import check_operating_point, check_operating_points
 from amb_nmcm.parameters import MU_0, AMBParameters
-from rotor_fe.compiled_kernel import kernel
+from kernels.compiled_kernel import kernel
 
 __all__ = ["LinearForceLaw", "linear_coefficients", "linear_outputs"]
 

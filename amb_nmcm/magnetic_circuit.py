@@ -76,7 +76,7 @@ from amb_nmcm.permeances import (
     gap_permeance_slope,
     leakage_permeance,
 )
-from rotor_fe.compiled_kernel import kernel
+from kernels.compiled_kernel import kernel
 
 __all__ = [
     "FLUX_TOLERANCE",

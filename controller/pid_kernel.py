@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controller.pid import PIDCoefficients, PIDState
-from rotor_fe.compiled_kernel import kernel
+from kernels.compiled_kernel import kernel
 
 __all__ = ["coefficient_vector", "pid_samples", "pid_sample", "state_matrix"]
 

@@ -4,10 +4,10 @@
 import closure of its FMU script over the project packages (found by parsing the
 imports, :func:`_runtime_files`) and the data files of the package folders it ships
 (the reference model, ``fmus/model_data/reference_msds.toml``, ships with its reader).
-So the DualRotor ships ``fmus`` and ``rotor_fe``, the AMB ``fmus`` and ``amb_nmcm``,
-the Controller ``fmus`` and ``controller``, each only the modules it imports (and so
-the AMB and the Controller ``rotor_fe.compiled_kernel``, the kernels' decorator). Each
-unit's kernels are compiled ahead of time into its staged packages
+So each FMU ships ``kernels`` (the kernels' decorator), the DualRotor ``fmus`` and
+``rotor_fe``, the AMB ``fmus`` and ``amb_nmcm``, the Controller ``fmus`` and
+``controller``, each only the modules it imports. Each unit's kernels are compiled ahead
+of time into its staged packages
 (:func:`fmus.kernel_cache.export_unit_kernels`), so the FMU runs without numba. A SHA-256
 over the staged files (relative paths and contents), the FMU scripts, the pythonfmu
 version and the project version is kept in ``<dest>/manifest.json``; the FMUs are rebuilt when it
@@ -43,7 +43,7 @@ from fmus.fmu_bootstrap import DIGEST_FILE
 from fmus.gcc import CompileError
 from fmus.kernel_cache import UNITS, KernelExportError, export_unit_kernels, warm_kernel_caches
 from fmus.model_description import package_version
-from rotor_fe.compiled_kernel import AOT_MANIFEST
+from kernels.compiled_kernel import AOT_MANIFEST
 
 __all__ = ["EXAMPLE_FMU", "FMU_SCRIPTS", "SIGNALS_FMU", "FMUBuildError", "build_fmus",
            "build_script_fmus", "default_dest", "fmu_paths", "source_digest"]
@@ -56,7 +56,7 @@ FMU_SCRIPTS: dict[str, str] = {
     "Controller": "fmu_controller.py",
 }
 #: Project packages an FMU may ship (each FMU ships the import closure of its script).
-_PACKAGES = ("rotor_fe", "amb_nmcm", "controller", "fmus")
+_PACKAGES = ("kernels", "rotor_fe", "amb_nmcm", "controller", "fmus")
 _MANIFEST = "manifest.json"
 #: Run before the shipped packages by every FMU script, as top-level ``msds_fmu_bootstrap``.
 _BOOTSTRAP, _BOOTSTRAP_MODULE = "fmu_bootstrap.py", "msds_fmu_bootstrap"

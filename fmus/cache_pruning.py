@@ -26,7 +26,7 @@ from pathlib import Path
 
 from fmus.fmu_bootstrap import DIGEST_FILE, cache_roots
 from fmus.kernel_cache import compiled_store
-from rotor_fe.compiled_kernel import AOT_MANIFEST
+from kernels.compiled_kernel import AOT_MANIFEST
 
 __all__ = ["PARTIAL_AGE_S", "prune_caches"]
 

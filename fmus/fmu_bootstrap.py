@@ -36,9 +36,10 @@ DIGEST_FILE = "msds_packages.sha256"
 _STABLE: dict[str, str] = {}
 
 #: Top-level packages the FMUs ship in their ``resources`` folder (each FMU a part).
-SHIPPED_PACKAGES = ("pythonfmu", "fmus", "rotor_fe", "amb_nmcm", "controller")
+SHIPPED_PACKAGES = ("pythonfmu", "fmus", "kernels", "rotor_fe", "amb_nmcm",
+                    "controller")
 #: Name start of the files of the ahead-of-time compiled kernels at the resources root
-#: (``rotor_fe.compiled_kernel.AOT_MODULE``: the extension module and its manifest).
+#: (``kernels.compiled_kernel.AOT_MODULE``: the extension module and its manifest).
 KERNEL_FILES = "msds_kernels"
 
 

@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fmus.ports import CoSimUnit, Port, input_
-from rotor_fe.compiled_kernel import kernel
+from kernels.compiled_kernel import kernel
 
 __all__ = ["AMB_AXES", "InterfaceCoupling", "affine_forces", "coupling_ports",
            "predicted_currents"]

@@ -5,7 +5,7 @@ Two steps, both in fresh processes that see only the FMU's packages:
 1. :func:`export_unit_kernels`, on each FMU's staged packages before they are zipped:
    :mod:`fmus.kernel_export` runs the unit in every variant of :data:`VARIANTS` and
    compiles the kernels it called ahead of time (``numba.pycc``) into an extension
-   module the FMU ships (:mod:`rotor_fe.compiled_kernel`). An FMU then starts without
+   module the FMU ships (:mod:`kernels.compiled_kernel`). An FMU then starts without
    importing numba, on any machine with the same Python. The result is kept between
    builds, keyed by every file it is made from (:func:`_export_key`).
 2. :func:`warm_kernel_caches`, on the built FMUs: runs each in every variant through
@@ -118,7 +118,7 @@ def export_unit_kernels(packages: Path, name: str, timeout_s: float = 600.0) -> 
     """
     import json
 
-    from rotor_fe.compiled_kernel import AOT_MANIFEST, AOT_MODULE
+    from kernels.compiled_kernel import AOT_MANIFEST, AOT_MODULE
 
     packages = Path(packages)
     script = Path(__file__).with_name("kernel_export.py")

@@ -12,7 +12,7 @@ with the one signature it was called with: ``numba.pycc`` compiles them, and all
 call, into ``PACKAGES_ROOT/msds_kernels<suffix>``, a CPython extension that needs
 neither numba nor a compiler at run time. ``msds_kernels.json`` lists the module file,
 the kernels and the SHA-256 of every module of the packages
-(:mod:`rotor_fe.compiled_kernel` reads it). The code is compiled for the generic CPU of
+(:mod:`kernels.compiled_kernel` reads it). The code is compiled for the generic CPU of
 the platform (the FMU may run on another machine than the one that built it) and with
 numba's default flags, so it computes what the just-in-time kernels compute.
 """
@@ -76,7 +76,7 @@ def export_kernels(root: Path, kernels: dict[str, object], inner: list[str]
     import numba
     from numba.core.errors import NumbaPendingDeprecationWarning
 
-    from rotor_fe.compiled_kernel import AOT_MANIFEST, AOT_MODULE, export_name, source_sha256
+    from kernels.compiled_kernel import AOT_MANIFEST, AOT_MODULE, export_name, source_sha256
 
     with warnings.catch_warnings():
         # numba.pycc is deprecated without a replacement yet; it works in numba 0.59-0.68
@@ -110,10 +110,10 @@ def export_kernels(root: Path, kernels: dict[str, object], inner: list[str]
 def main(argv: list[str]) -> None:
     root, unit_spec, variants = Path(argv[0]).resolve(), argv[1], json.loads(argv[2])
     sys.path.insert(0, str(root))
-    import rotor_fe  # noqa: F401  (every FMU's packages hold it: compiled_kernel)
+    import kernels  # every FMU's packages hold it: the kernels' decorator
 
-    if not Path(rotor_fe.__file__).resolve().is_relative_to(root):
-        raise SystemExit(f"rotor_fe imported from {rotor_fe.__file__}, not from {root}")
+    if not Path(kernels.__file__).resolve().is_relative_to(root):
+        raise SystemExit(f"kernels imported from {kernels.__file__}, not from {root}")
     run_variants(unit_spec, variants, root)
     manifest = export_kernels(root, *called_kernels(root))
     print(json.dumps(sorted(manifest["kernels"])))

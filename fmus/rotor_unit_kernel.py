@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fmus.interface_coupling import affine_forces, predicted_currents
-from rotor_fe.compiled_kernel import kernel
+from kernels.compiled_kernel import kernel
 from rotor_fe.step_kernel import advance_step
 
 __all__ = ["NON_FINITE_SPEED", "OK", "rotor_unit_step"]

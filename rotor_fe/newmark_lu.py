@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from rotor_fe.compiled_kernel import kernel
+from kernels.compiled_kernel import kernel
 
 __all__ = ["BUILT_INNER", "BUILT_OUTER", "FACTORISATIONS", "TOLERANCE", "factor_operator",
            "held_force_change", "index_size", "newmark_lu_step", "operator_arrays",

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from rotor_fe.compiled_kernel import kernel
+from kernels.compiled_kernel import kernel
 from rotor_fe.newmark_lu import held_force_change, newmark_lu_step, update_operator
 
 __all__ = ["ANGLE_STATE_SIZE", "advance_step", "angle_state", "rotor_angle_advance"]

@@ -1,6 +1,7 @@
 """The layering of the project, read from the source: imports run downward only.
 
-Physics (``rotor_fe``, ``amb_nmcm``, ``controller``) <- units (``fmus``) <- ``scenarios``,
+Compile tooling (``kernels``) <- physics (``rotor_fe``, ``amb_nmcm``, ``controller``)
+<- units (``fmus``) <- ``scenarios``,
 and inside ``scenarios`` the sub-packages in the order cosim <- analysis <- runs <-
 sweeps <- studies <- cli. Every ``import`` counts, also inside functions and under
 ``TYPE_CHECKING``: a lazy import is still a dependency. The imports are parsed with
@@ -15,8 +16,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+#: the compile tooling, below every physics package
+TOOLING = "kernels"
 PHYSICS = ("rotor_fe", "amb_nmcm", "controller")
-PACKAGES = (*PHYSICS, "fmus", "scenarios")
+PACKAGES = (TOOLING, *PHYSICS, "fmus", "scenarios")
 #: scenarios' sub-packages, lowest first: each may import only those before it.
 SCENARIO_LAYERS = ("cosim", "analysis", "runs", "sweeps", "studies", "cli")
 
@@ -70,6 +73,8 @@ GRAPH = {name: _imports(name, path) for name, path in MODULES.items()}
 def _layer(module: str) -> tuple[int, int]:
     """(package rank, scenario sub-package rank) of a module."""
     top = module.split(".")[0]
+    if top == TOOLING:
+        return -1, 0
     if top in PHYSICS:
         return 0, 0
     if top == "fmus":
@@ -88,6 +93,18 @@ def test_the_parser_sees_the_project():
 def test_physics_imports_neither_units_nor_scenarios(package):
     bad = sorted(f"{m} -> {t}" for m, ts in GRAPH.items() if m.split(".")[0] == package
                  for t in ts if t.split(".")[0] in ("fmus", "scenarios"))
+    assert bad == []
+
+
+def test_the_kernel_tooling_imports_no_other_project_package():
+    bad = sorted(f"{m} -> {t}" for m, ts in GRAPH.items() if m.split(".")[0] == TOOLING
+                 for t in ts if t.split(".")[0] != TOOLING)
+    assert bad == []
+
+
+def test_the_magnetic_bearing_does_not_import_the_rotor():
+    bad = sorted(f"{m} -> {t}" for m, ts in GRAPH.items() if m.split(".")[0] == "amb_nmcm"
+                 for t in ts if t.split(".")[0] == "rotor_fe")
     assert bad == []
 
 

@@ -24,12 +24,12 @@ from fmus.build import FMUBuildError, build_fmus, fmu_paths
 from fmus.controller_unit import ControllerUnit
 from fmus.dual_rotor_unit import DualRotorUnit
 
-PROJECT = ("rotor_fe", "amb_nmcm", "controller", "fmus", "scenarios")
+PROJECT = ("kernels", "rotor_fe", "amb_nmcm", "controller", "fmus", "scenarios")
 #: The project packages each FMU must ship, and no other.
 UNITS = {"DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit}
-#: (every kernel module imports rotor_fe.compiled_kernel, the ahead-of-time switch)
-SHIPS = {"DualRotor": {"fmus", "rotor_fe"}, "AMB": {"fmus", "amb_nmcm", "rotor_fe"},
-         "Controller": {"fmus", "controller", "rotor_fe"}}
+#: (every kernel module imports kernels.compiled_kernel, the ahead-of-time switch)
+SHIPS = {"DualRotor": {"fmus", "rotor_fe", "kernels"}, "AMB": {"fmus", "amb_nmcm", "kernels"},
+         "Controller": {"fmus", "controller", "kernels"}}
 
 
 def _shipped_modules(path) -> dict[str, str]:
@@ -61,9 +61,8 @@ def _project_imports(source: str) -> set[str]:
 def test_each_fmu_ships_only_the_packages_its_unit_imports(built_fmus, name):
     modules = _shipped_modules(built_fmus[name])
     assert {m.split(".")[0] for m in modules} == SHIPS[name]
-    if name != "DualRotor":  # of rotor_fe, only the kernel switch
-        assert {m for m in modules if m.startswith("rotor_fe")} == {
-            "rotor_fe", "rotor_fe.compiled_kernel"}
+    if name != "DualRotor":  # the rotor's physics only in the rotor's FMU
+        assert not any(m.startswith("rotor_fe") for m in modules)
     assert not any(m.startswith("scenarios") for m in modules)
     assert "fmus.build" not in modules
     # self-contained: every project import of a shipped module is shipped (as a
@@ -125,7 +124,7 @@ def test_fmus_with_different_module_sets_run_in_one_process(built_fmus, tmp_path
 
 
 def _copy_sources(root):
-    for package in ("rotor_fe", "amb_nmcm", "controller", "fmus", "scenarios"):
+    for package in ("kernels", "rotor_fe", "amb_nmcm", "controller", "fmus", "scenarios"):
         shutil.copytree(fmus.build.REPO_ROOT / package, root / package,
                         ignore=shutil.ignore_patterns("__pycache__"))
 

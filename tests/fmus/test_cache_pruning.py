@@ -12,7 +12,7 @@ import pytest
 from fmus.cache_pruning import prune_caches
 from fmus.fmu_bootstrap import DIGEST_FILE, stable_packages
 from fmus.kernel_cache import compiled_store
-from rotor_fe.compiled_kernel import AOT_MANIFEST
+from kernels.compiled_kernel import AOT_MANIFEST
 
 DAY = 86400.0
 

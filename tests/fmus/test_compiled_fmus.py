@@ -23,7 +23,7 @@ from fmus.amb_unit import AMBUnit
 from fmus.controller_unit import ControllerUnit
 from fmus.dual_rotor_unit import DualRotorUnit
 from fmus.kernel_cache import VARIANTS
-from rotor_fe.compiled_kernel import AOT_MANIFEST
+from kernels.compiled_kernel import AOT_MANIFEST
 
 UNITS = {"DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit}
 #: The kernels each unit calls from Python at every step, which must be compiled.
@@ -45,8 +45,8 @@ _HOST = textwrap.dedent("""
                  if v.causality == "output" and v.type == "Real"]
         outputs[name] = [simulate_fmu(path, stop_time=%r, output_interval=%r, output=names,
                                       start_values=start).tolist() for start in variants]
-    kernels = sorted(m for m in sys.modules if m.split(".")[0] in ("rotor_fe", "amb_nmcm",
-                     "controller", "fmus"))
+    kernels = sorted(m for m in sys.modules if m.split(".")[0] in ("kernels", "rotor_fe",
+                     "amb_nmcm", "controller", "fmus"))
     compiled = {m: [getattr(v, "compiled", None) for v in vars(sys.modules[m]).values()
                     if type(v).__name__ == "Kernel"] for m in kernels}
     print(json.dumps({"outputs": outputs, "numba": "numba" in sys.modules,

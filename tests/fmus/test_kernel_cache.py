@@ -9,7 +9,7 @@ import pytest
 
 import fmus.build
 import fmus.kernel_cache as kernel_cache
-from rotor_fe.compiled_kernel import AOT_MANIFEST
+from kernels.compiled_kernel import AOT_MANIFEST
 
 
 def _packages(tmp_path):

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from rotor_fe.compiled_kernel import AOT_MANIFEST
+from kernels.compiled_kernel import AOT_MANIFEST
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -24,7 +24,7 @@ _KERNELS = textwrap.dedent("""
 
     import numpy as np
 
-    from rotor_fe.compiled_kernel import kernel
+    from kernels.compiled_kernel import kernel
 
 
     @kernel

@@ -18,7 +18,7 @@ from numba import njit
 from numba.core.registry import CPUDispatcher
 from numpy.testing import assert_allclose
 
-from rotor_fe.compiled_kernel import AOT_MANIFEST, Kernel, export_name, kernel, source_sha256
+from kernels.compiled_kernel import AOT_MANIFEST, Kernel, export_name, kernel, source_sha256
 
 
 def _source(x: float) -> float:
@@ -67,7 +67,7 @@ def _packages(tmp_path, name: str, manifest: dict | None) -> str:
     (root / name).mkdir(parents=True)
     (root / name / "__init__.py").write_text("")
     (root / name / "k.py").write_text(textwrap.dedent("""
-        from rotor_fe.compiled_kernel import kernel
+        from kernels.compiled_kernel import kernel
 
         @kernel
         def double(x):
