@@ -1,7 +1,8 @@
 """The FMUs in a host with no Python: a C program that dlopens them, as C/C++ tools do.
 
-``c_host/fmi2_cosim_host.c`` (compiled here with gcc against fmpy's FMI 2 headers, not
-linked against libpython) runs the five units Gauss-Seidel from a plan the test writes
+``c_host/fmi2_cosim_host.c`` (compiled with gcc against fmpy's FMI 2 headers, not
+linked against libpython: the ``linux64_host`` fixture, :mod:`tests.fmus.c_host.hosts`)
+runs the five units Gauss-Seidel from a plan the test writes
 from the master's own set-up (the parameters it sets, its resolved connections, its
 order and the operation signals). It runs with no PYTHONPATH, PYTHONHOME or LD_PRELOAD
 and a PATH that starts with the system's own Python, a different installation: the
@@ -12,13 +13,11 @@ line on stderr and a normal exit.
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import zipfile
 from pathlib import Path
 
-import fmpy
 import numpy as np
 import pytest
 from fmpy import read_model_description
@@ -28,20 +27,16 @@ from scenarios.cosim.system_description import OPERATION_SIGNALS
 from scenarios.cosim.unit_handles import FMUHandle
 from scenarios.runs.run import master_settings, prepare
 from scenarios.runs.units_setup import close_all, open_units, operation_signals
+from tests.fmus.c_host.hosts import BASE_ENV
 from tests.scenarios.scenario_builders import scenario_from
 
-HOST_SOURCE = Path(__file__).with_name("c_host") / "fmi2_cosim_host.c"
 #: The host's environment: nothing of Python, the system's python3 first on PATH.
-HOST_ENV = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8", "HOME": os.environ.get("HOME", "/")}
+HOST_ENV = BASE_ENV
 
 
 @pytest.fixture(scope="module")
-def c_host(tmp_path_factory) -> Path:
-    exe = tmp_path_factory.mktemp("c_host") / "fmi2_cosim_host"
-    headers = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run(["gcc", "-O2", "-Wall", "-Werror", f"-I{headers}", "-o", str(exe),
-                    str(HOST_SOURCE), "-ldl"], check=True, capture_output=True, text=True)
-    return exe
+def c_host(linux64_host) -> Path:
+    return linux64_host.executable
 
 
 def _needed(binary: Path) -> list[str]:

@@ -3,6 +3,9 @@
  *
  *   fmi2_cosim_host PLAN SIGNALS OUT.csv
  *
+ * One source for linux64 (gcc), win64 (x86_64-w64-mingw32-gcc) and darwin64 (clang): the
+ * platform layer is host_platform.c, the timing and pacing host_pacing.c.
+ *
  * PLAN (text, one item per line, written by tests/fmus/test_c_host.py):
  *   step H | steps N | start T0 | logging 0|1
  *   unit NAME DIR MODEL_IDENTIFIER GUID     (DIR = the extracted FMU; in the order the
@@ -13,27 +16,44 @@
  *                                            signals; INDEX into the source's outputs)
  *   output UNIT VR                          (the unit's outputs, in recording order)
  *   order U0 U1 ...                         (Gauss-Seidel order)
+ *   realtime 0|1                            (pace the steps to the wall clock, default 0)
+ *   deadline_s D | spin_s S | setup_steps M (pacing: a step is due D after its release,
+ *                                            default H; spin S before a release, default
+ *                                            300e-6; M unpaced set-up steps, default 1)
+ *   step_log PATH                           (write each step's computation and lateness,
+ *                                            ns, to PATH: "k computation lateness")
  * SIGNALS: one line per step k = 0..N-1: the operation signals at t0 + k h.
  *
- * Each FMU is loaded once (dlopen of DIR/binaries/linux64/MODEL_IDENTIFIER.so) however many
- * instances it has. The host instantiates each unit, sets its parameters, calls
- * fmi2SetupExperiment and fmi2EnterInitializationMode; then, in ORDER, sets each unit's
- * inputs from the newest outputs, leaves initialisation mode and reads its outputs; then
- * steps Gauss-Seidel: per step, per unit in ORDER, set inputs, fmi2DoStep(t0 + (k-1) h, h),
- * get outputs. OUT.csv gets the time, the operation signals and every unit's outputs at
- * every communication point (%.17g); stdout gets the stepping wall time. Any failing FMI
- * call ends the host with exit 1 and a line naming the unit and the function; success is
- * exit 0 after freeing everything.
+ * Each FMU is loaded once (DIR/binaries/<platform>/MODEL_IDENTIFIER.<so|dll|dylib>)
+ * however many instances it has. The host instantiates every unit (resource location:
+ * the file URI of DIR/resources, file:///C:/... on Windows), then per unit sets its
+ * parameters, calls fmi2SetupExperiment and fmi2EnterInitializationMode; then, in ORDER,
+ * sets each unit's inputs from the newest outputs, leaves initialisation mode and reads
+ * its outputs; then steps Gauss-Seidel: per step, per unit in ORDER, set inputs,
+ * fmi2DoStep(t0 + (k-1) h, h), get outputs. OUT.csv gets the time, the operation signals
+ * and every unit's outputs at every communication point (%.17g, "\n" line ends on every
+ * platform). stdout gets key=value lines: "instantiate ..." (ms until the last
+ * fmi2Instantiate returned, from the process start as the OS records it, from main and
+ * from the first fmi2Instantiate; "initialised_..." until the last
+ * fmi2ExitInitializationMode returned, the host's reading of SIGNALS left out),
+ * "step_time ..." (per-step computation percentiles, host_pacing.h) and, paced,
+ * "realtime ..." (misses, computation and lateness percentiles). Any failing FMI call or
+ * bad plan ends the host with exit 1 and one line naming the unit and the function, or
+ * the plan item; success is exit 0 after freeing everything.
  */
-#define _GNU_SOURCE
-#include <dlfcn.h>
+#ifdef _WIN32
+#define __USE_MINGW_ANSI_STDIO 1 /* C99 printf and a correctly rounded strtod */
+#endif
+#include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "fmi2Functions.h"
+#include "host_pacing.h"
+#include "host_platform.h"
 
 #define MAX_UNITS 16
 #define MAX_LIBS 16
@@ -73,7 +93,8 @@ static int n_libs;
 static Unit units[MAX_UNITS];
 static int n_units;
 static int order[MAX_UNITS], n_order;
-static double signals[MAX_SIGNALS];
+static double *all_signals; /* steps x n_signals, read before the run */
+static const double *signals; /* the current step's row */
 static int n_signals;
 
 static void die(const char *format, ...) {
@@ -105,7 +126,7 @@ static void check(fmi2Status status, const Unit *u, const char *function) {
 }
 
 static void *symbol(Library *lib, const char *name) {
-    void *f = dlsym(lib->handle, name);
+    void *f = platform_symbol(lib->handle, name);
     if (f == NULL) die("%s: no symbol %s", lib->id, name);
     return f;
 }
@@ -117,25 +138,25 @@ static Library *library(const char *dir, const char *id) {
     Library *lib = &libs[n_libs++];
     snprintf(lib->dir, sizeof lib->dir, "%s", dir);
     snprintf(lib->id, sizeof lib->id, "%s", id);
-    char path[LINE + 300];
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, id);
-    lib->handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (lib->handle == NULL) die("cannot load %s: %s", path, dlerror());
-    lib->instantiate = symbol(lib, "fmi2Instantiate");
-    lib->free_instance = symbol(lib, "fmi2FreeInstance");
-    lib->setup = symbol(lib, "fmi2SetupExperiment");
-    lib->enter_init = symbol(lib, "fmi2EnterInitializationMode");
-    lib->exit_init = symbol(lib, "fmi2ExitInitializationMode");
-    lib->terminate = symbol(lib, "fmi2Terminate");
-    lib->set_real = symbol(lib, "fmi2SetReal");
-    lib->get_real = symbol(lib, "fmi2GetReal");
-    lib->set_integer = symbol(lib, "fmi2SetInteger");
-    lib->set_boolean = symbol(lib, "fmi2SetBoolean");
-    lib->set_string = symbol(lib, "fmi2SetString");
-    lib->do_step = symbol(lib, "fmi2DoStep");
+    char path[LINE + 300], error[1024] = "";
+    platform_binary_path(dir, id, path, sizeof path);
+    lib->handle = platform_load(path, error, sizeof error);
+    if (lib->handle == NULL) die("cannot load %s: %s", path, error);
+    lib->instantiate = (fmi2InstantiateTYPE *)symbol(lib, "fmi2Instantiate");
+    lib->free_instance = (fmi2FreeInstanceTYPE *)symbol(lib, "fmi2FreeInstance");
+    lib->setup = (fmi2SetupExperimentTYPE *)symbol(lib, "fmi2SetupExperiment");
+    lib->enter_init =
+        (fmi2EnterInitializationModeTYPE *)symbol(lib, "fmi2EnterInitializationMode");
+    lib->exit_init = (fmi2ExitInitializationModeTYPE *)symbol(lib, "fmi2ExitInitializationMode");
+    lib->terminate = (fmi2TerminateTYPE *)symbol(lib, "fmi2Terminate");
+    lib->set_real = (fmi2SetRealTYPE *)symbol(lib, "fmi2SetReal");
+    lib->get_real = (fmi2GetRealTYPE *)symbol(lib, "fmi2GetReal");
+    lib->set_integer = (fmi2SetIntegerTYPE *)symbol(lib, "fmi2SetInteger");
+    lib->set_boolean = (fmi2SetBooleanTYPE *)symbol(lib, "fmi2SetBoolean");
+    lib->set_string = (fmi2SetStringTYPE *)symbol(lib, "fmi2SetString");
+    lib->do_step = (fmi2DoStepTYPE *)symbol(lib, "fmi2DoStep");
     return lib;
 }
-
 static Unit *unit_at(int k) {
     if (k < 0 || k >= n_units) die("plan: no unit %d", k);
     return &units[k];
@@ -153,16 +174,29 @@ static void get_outputs(Unit *u) {
         check(u->lib->get_real(u->c, u->out_vr, u->n_out, u->out_val), u, "fmi2GetReal");
 }
 
-static int read_signals(FILE *file) {
+/* Every line of SIGNALS (steps of them, the same number of values each) into all_signals. */
+static void read_signals(const char *path, long steps) {
+    FILE *file = fopen(path, "r");
+    if (file == NULL) die("cannot read %s", path);
+    all_signals = calloc((size_t)steps * MAX_SIGNALS, sizeof(double));
+    if (all_signals == NULL) die("%s: no memory for %ld steps of signals", path, steps);
     char line[LINE];
-    if (fgets(line, sizeof line, file) == NULL) return 0;
-    n_signals = 0;
-    char *p = line, *end;
-    for (double v = strtod(p, &end); end != p && n_signals < MAX_SIGNALS; v = strtod(p, &end)) {
-        signals[n_signals++] = v;
-        p = end;
+    for (long k = 0; k < steps; k++) {
+        if (fgets(line, sizeof line, file) == NULL)
+            die(k ? "%s: no signals for step %ld" : "%s: no signals for t0", path, k + 1);
+        int n = 0;
+        char *p = line, *end;
+        for (double v = strtod(p, &end); end != p && n < MAX_SIGNALS; v = strtod(p, &end)) {
+            all_signals[k * MAX_SIGNALS + n++] = v;
+            p = end;
+        }
+        if (k == 0) n_signals = n;
+        if (n == 0) die("%s: line %ld has no numbers", path, k + 1);
+        if (n != n_signals)
+            die("%s: line %ld has %d values, expected %d", path, k + 1, n, n_signals);
     }
-    return n_signals > 0;
+    fclose(file);
+    signals = all_signals;
 }
 
 static void write_row(FILE *out, double t) {
@@ -175,15 +209,33 @@ static void write_row(FILE *out, double t) {
     fprintf(out, "\n");
 }
 
-int main(int argc, char **argv) {
-    if (argc != 4) die("usage: fmi2_cosim_host PLAN SIGNALS OUT.csv");
-    FILE *plan = fopen(argv[1], "r");
-    if (plan == NULL) die("cannot read %s", argv[1]);
-    double h = 0.0, t0 = 0.0;
-    long steps = 0;
-    int logging = 0;
+/* The plan's settings (the units, inputs, outputs and order live in the globals). */
+typedef struct {
+    double h, t0, deadline_s, spin_s;
+    long steps, setup_steps;
+    int logging, realtime;
+    char step_log[LINE];
+} Settings;
+
+static double number(const char *text, const char *item, const char *line) {
+    char *end;
+    double v = strtod(text, &end);
+    if (end == text || !isfinite(v)) die("plan: %s needs a number, got: %s", item, line);
+    return v;
+}
+
+static long integer(const char *text, const char *item, const char *line) {
+    char *end;
+    long v = strtol(text, &end, 10);
+    if (end == text) die("plan: %s needs an integer, got: %s", item, line);
+    return v;
+}
+
+/* First pass over PLAN: settings, units (loading their FMUs), inputs, outputs, order;
+ * the parameters are set later, per unit. */
+static Settings read_plan(FILE *plan) {
+    Settings s = {0.0, 0.0, -1.0, 300e-6, 0, 1, 0, 0, ""};
     char line[LINE];
-    /* first pass: settings, units, inputs, outputs, order; parameters are set below */
     while (fgets(line, sizeof line, plan)) {
         line[strcspn(line, "\r\n")] = '\0';
         char word[32] = "";
@@ -191,13 +243,27 @@ int main(int argc, char **argv) {
         if (sscanf(line, "%31s %n", word, &used) < 1 || word[0] == '#') continue;
         char *rest = line + used;
         if (strcmp(word, "step") == 0) {
-            h = strtod(rest, NULL);
+            s.h = number(rest, word, line);
         } else if (strcmp(word, "steps") == 0) {
-            steps = strtol(rest, NULL, 10);
+            s.steps = integer(rest, word, line);
         } else if (strcmp(word, "start") == 0) {
-            t0 = strtod(rest, NULL);
+            s.t0 = number(rest, word, line);
         } else if (strcmp(word, "logging") == 0) {
-            logging = (int)strtol(rest, NULL, 10);
+            s.logging = (int)integer(rest, word, line);
+        } else if (strcmp(word, "realtime") == 0) {
+            s.realtime = (int)integer(rest, word, line);
+        } else if (strcmp(word, "deadline_s") == 0) {
+            s.deadline_s = number(rest, word, line);
+            if (s.deadline_s <= 0.0) die("plan: deadline_s must be > 0, got: %s", line);
+        } else if (strcmp(word, "spin_s") == 0) {
+            s.spin_s = number(rest, word, line);
+            if (s.spin_s < 0.0) die("plan: spin_s must be >= 0, got: %s", line);
+        } else if (strcmp(word, "setup_steps") == 0) {
+            s.setup_steps = integer(rest, word, line);
+            if (s.setup_steps < 0) die("plan: setup_steps must be >= 0, got: %s", line);
+        } else if (strcmp(word, "step_log") == 0) {
+            if (*rest == '\0') die("plan: step_log needs a path, got: %s", line);
+            snprintf(s.step_log, sizeof s.step_log, "%s", rest);
         } else if (strcmp(word, "unit") == 0) {
             if (n_units == MAX_UNITS) die("too many units");
             Unit *u = &units[n_units];
@@ -226,90 +292,153 @@ int main(int argc, char **argv) {
         } else if (strcmp(word, "order") == 0) {
             char *p = rest, *end;
             for (long k = strtol(p, &end, 10); end != p; k = strtol(p, &end, 10)) {
+                if (n_order == MAX_UNITS) die("plan: order names too many units: %s", line);
                 order[n_order++] = (int)k;
                 p = end;
             }
+        } else if (strcmp(word, "param") != 0 && strcmp(word, "sparam") != 0) {
+            die("plan: unknown item %s in: %s", word, line);
         }
     }
-    if (h <= 0.0 || steps <= 0 || n_units == 0 || n_order != n_units)
+    if (s.h <= 0.0 || s.steps <= 0 || n_units == 0 || n_order != n_units)
         die("plan: step, steps, units and an order naming every unit are required");
+    if (s.realtime != 0 && s.realtime != 1) die("plan: realtime must be 0 or 1");
+    if (s.deadline_s < 0.0) s.deadline_s = s.h;
+    for (int k = 0; k < n_order; k++) unit_at(order[k]);
+    return s;
+}
 
-    /* instantiate, parameters, setup, enter initialisation: unit by unit */
+/* Set unit k's param and sparam lines of PLAN. */
+static void set_parameters(FILE *plan, int k) {
+    Unit *u = &units[k];
+    char line[LINE];
+    rewind(plan);
+    while (fgets(line, sizeof line, plan)) {
+        line[strcspn(line, "\r\n")] = '\0';
+        int unit, used = 0;
+        unsigned vr;
+        char type;
+        if (sscanf(line, "param %d %c %u %n", &unit, &type, &vr, &used) == 3 && used &&
+            unit == k) {
+            const char *value = line + used;
+            if (type == 'R') {
+                fmi2Real v = number(value, "param", line);
+                check(u->lib->set_real(u->c, &vr, 1, &v), u, "fmi2SetReal");
+            } else if (type == 'I') {
+                fmi2Integer v = (fmi2Integer)integer(value, "param", line);
+                check(u->lib->set_integer(u->c, &vr, 1, &v), u, "fmi2SetInteger");
+            } else if (type == 'B') {
+                fmi2Boolean v = integer(value, "param", line) ? fmi2True : fmi2False;
+                check(u->lib->set_boolean(u->c, &vr, 1, &v), u, "fmi2SetBoolean");
+            } else {
+                die("plan: bad parameter type in: %s", line);
+            }
+        } else if (sscanf(line, "sparam %d %u %n", &unit, &vr, &used) == 2 && unit == k) {
+            fmi2String v = line + used;
+            check(u->lib->set_string(u->c, &vr, 1, &v), u, "fmi2SetString");
+        }
+    }
+}
+
+/* Every input names an existing source and output. */
+static void check_inputs(void) {
+    for (int k = 0; k < n_units; k++)
+        for (int j = 0; j < units[k].n_in; j++) {
+            int src = units[k].in_src[j], index = units[k].in_index[j];
+            int n = src < 0 ? n_signals : unit_at(src)->n_out;
+            if (index < 0 || index >= n)
+                die("plan: input %d of unit %s reads output %d of %s, which has %d", j,
+                    units[k].name, index, src < 0 ? "the signals" : units[src].name, n);
+        }
+}
+
+int main(int argc, char **argv) {
+    platform_init();
+    int64_t main_ns = platform_now_ns(), resolution_ns = 0;
+    int64_t since_start_ns = platform_since_process_start_ns(&resolution_ns);
+    if (argc != 4) die("usage: fmi2_cosim_host PLAN SIGNALS OUT.csv");
+    FILE *plan = fopen(argv[1], "r");
+    if (plan == NULL) die("cannot read %s", argv[1]);
+    Settings s = read_plan(plan);
+
+    int64_t first_ns = platform_now_ns();
+    for (int k = 0; k < n_units; k++) { /* instantiate all, then set each up */
+        Unit *u = &units[k];
+        char uri[3 * LINE + 32];
+        if (platform_resource_uri(u->lib->dir, uri, sizeof uri) != 0)
+            die("unit %s: cannot make the resource URI of %s", u->name, u->lib->dir);
+        u->c = u->lib->instantiate(u->name, fmi2CoSimulation, u->guid, uri, &CALLBACKS,
+                                   fmi2False, s.logging ? fmi2True : fmi2False);
+        if (u->c == NULL) die("unit %s: fmi2Instantiate returned NULL", u->name);
+    }
+    int64_t instantiated_ns = platform_now_ns();
     for (int k = 0; k < n_units; k++) {
         Unit *u = &units[k];
-        char uri[LINE + 32];
-        snprintf(uri, sizeof uri, "file://%s/resources", u->lib->dir);
-        u->c = u->lib->instantiate(u->name, fmi2CoSimulation, u->guid, uri, &CALLBACKS,
-                                   fmi2False, logging ? fmi2True : fmi2False);
-        if (u->c == NULL) die("unit %s: fmi2Instantiate returned NULL", u->name);
-        rewind(plan);
-        while (fgets(line, sizeof line, plan)) {
-            line[strcspn(line, "\r\n")] = '\0';
-            int unit, used = 0;
-            unsigned vr;
-            char type;
-            if (sscanf(line, "param %d %c %u %n", &unit, &type, &vr, &used) == 3 && used &&
-                unit == k) {
-                const char *value = line + used;
-                if (type == 'R') {
-                    fmi2Real v = strtod(value, NULL);
-                    check(u->lib->set_real(u->c, &vr, 1, &v), u, "fmi2SetReal");
-                } else if (type == 'I') {
-                    fmi2Integer v = (fmi2Integer)strtol(value, NULL, 10);
-                    check(u->lib->set_integer(u->c, &vr, 1, &v), u, "fmi2SetInteger");
-                } else if (type == 'B') {
-                    fmi2Boolean v = strtol(value, NULL, 10) ? fmi2True : fmi2False;
-                    check(u->lib->set_boolean(u->c, &vr, 1, &v), u, "fmi2SetBoolean");
-                } else {
-                    die("plan: bad parameter type in: %s", line);
-                }
-            } else if (sscanf(line, "sparam %d %u %n", &unit, &vr, &used) == 2 && unit == k) {
-                fmi2String v = line + used;
-                check(u->lib->set_string(u->c, &vr, 1, &v), u, "fmi2SetString");
-            }
-        }
-        check(u->lib->setup(u->c, fmi2False, 0.0, t0, fmi2False, 0.0), u,
+        set_parameters(plan, k);
+        check(u->lib->setup(u->c, fmi2False, 0.0, s.t0, fmi2False, 0.0), u,
               "fmi2SetupExperiment");
         check(u->lib->enter_init(u->c), u, "fmi2EnterInitializationMode");
     }
     fclose(plan);
+    int64_t entered_ns = platform_now_ns();
+    read_signals(argv[2], s.steps); /* not part of the initialisation time */
+    check_inputs();
 
-    FILE *sig = fopen(argv[2], "r");
-    if (sig == NULL) die("cannot read %s", argv[2]);
-    FILE *out = fopen(argv[3], "w");
+    FILE *out = fopen(argv[3], "wb");
     if (out == NULL) die("cannot write %s", argv[3]);
-    if (!read_signals(sig)) die("%s: no signals for t0", argv[2]);
+    static char buffer[1 << 20]; /* few writes while stepping */
+    setvbuf(out, buffer, _IOFBF, sizeof buffer);
+    int64_t exit_ns = platform_now_ns();
     for (int k = 0; k < n_order; k++) { /* initialisation: one Gauss-Seidel pass */
         Unit *u = &units[order[k]];
         set_inputs(u);
         check(u->lib->exit_init(u->c), u, "fmi2ExitInitializationMode");
         get_outputs(u);
     }
-    write_row(out, t0);
-    struct timespec began, ended;
-    clock_gettime(CLOCK_MONOTONIC, &began);
-    for (long k = 1; k <= steps; k++) {
-        double t = t0 + (double)(k - 1) * h;
-        if (k > 1 && !read_signals(sig)) die("%s: no signals for step %ld", argv[2], k);
+    int64_t initialised_ns = entered_ns + (platform_now_ns() - exit_ns);
+    double ms = 1e-6, start_ns = since_start_ns < 0 ? NAN : (double)(main_ns - since_start_ns);
+    printf("instantiate units=%d libraries=%d from_process_start_ms=%.3f from_main_ms=%.3f "
+           "from_first_instantiate_ms=%.3f initialised_from_process_start_ms=%.3f "
+           "initialised_from_first_instantiate_ms=%.3f process_start_resolution_ms=%.4g "
+           "platform=%s\n",
+           n_units, n_libs, ((double)instantiated_ns - start_ns) * ms,
+           (double)(instantiated_ns - main_ns) * ms, (double)(instantiated_ns - first_ns) * ms,
+           ((double)initialised_ns - start_ns) * ms, (double)(initialised_ns - first_ns) * ms,
+           (double)resolution_ns * ms, PLATFORM_FOLDER);
+    write_row(out, s.t0);
+
+    Pacer pacer;
+    if (pacer_init(&pacer, s.realtime, s.h, s.deadline_s, s.spin_s, s.setup_steps, s.steps))
+        die("no memory for the step records of %ld steps", s.steps);
+    int64_t began = platform_now_ns();
+    for (long k = 1; k <= s.steps; k++) {
+        double t = s.t0 + (double)(k - 1) * s.h;
+        signals = all_signals + (k - 1) * MAX_SIGNALS;
+        pacer_before_step(&pacer, k);
         for (int j = 0; j < n_order; j++) {
             Unit *u = &units[order[j]];
             set_inputs(u);
-            check(u->lib->do_step(u->c, t, h, fmi2True), u, "fmi2DoStep");
+            check(u->lib->do_step(u->c, t, s.h, fmi2True), u, "fmi2DoStep");
             get_outputs(u);
         }
-        write_row(out, t0 + (double)k * h);
+        pacer_after_step(&pacer, k);
+        write_row(out, s.t0 + (double)k * s.h); /* after the step's end: in its slack */
     }
-    clock_gettime(CLOCK_MONOTONIC, &ended);
-    double wall = (double)(ended.tv_sec - began.tv_sec) + 1e-9 * (ended.tv_nsec - began.tv_nsec);
+    double wall = (double)(platform_now_ns() - began) * 1e-9;
     printf("steps %ld, stepping wall time %.6f s, %.1f us per macro step (with the CSV)\n",
-           steps, wall, 1e6 * wall / (double)steps);
-    fclose(sig);
+           s.steps, wall, 1e6 * wall / (double)s.steps);
+    pacer_print_step_time(&pacer, stdout);
+    if (s.realtime) pacer_print_realtime(&pacer, stdout);
+    if (s.step_log[0] && pacer_write_log(&pacer, s.step_log) != 0)
+        die("cannot write the step log %s", s.step_log);
+    pacer_free(&pacer);
     if (fclose(out) != 0) die("cannot write %s", argv[3]);
     for (int k = 0; k < n_units; k++) {
         Unit *u = &units[k];
         check(u->lib->terminate(u->c), u, "fmi2Terminate");
         u->lib->free_instance(u->c);
     }
-    for (int k = 0; k < n_libs; k++) dlclose(libs[k].handle);
+    for (int k = 0; k < n_libs; k++) platform_unload(libs[k].handle);
+    free(all_signals);
     return 0;
 }
