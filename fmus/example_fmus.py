@@ -21,8 +21,11 @@ run-up and the half-cosine load ramp. It computes the floating-point operations 
 the master's values (see the C file's header). :func:`build_operation_signals`
 compiles it into ``<dest>/OperationSignals.fmu``.
 
-The FMUs' binaries need nothing but the C library at run time (``libm``), so they run
-in any FMI 2.0 host on linux64.
+Each FMU carries a ``linux64`` binary (gcc) and, where Debian's mingw-w64 cross compiler
+``x86_64-w64-mingw32-gcc`` is installed, a ``win64`` DLL built from the same C file
+(:data:`fmus.gcc.COMPILERS`). The binaries need nothing but the C library at run time
+(``libm``; ``KERNEL32.dll`` and ``msvcrt.dll`` on Windows), so the FMUs run in any FMI 2.0
+host on linux64 and win64.
 """
 
 from __future__ import annotations
@@ -31,12 +34,14 @@ import os
 import tempfile
 import uuid
 import zipfile
+from collections.abc import Sequence
 from pathlib import Path
 
-from fmus.gcc import CompileError, compile_shared_library
+from fmus.gcc import CompileError, compile_shared_library, compiler_for
 
 __all__ = ["OPERATION_SIGNALS_DIR", "OPERATION_SIGNALS_SOURCES", "PID_BOARD_DIR",
-           "PID_BOARD_SOURCES", "build_operation_signals", "build_pid_board"]
+           "PID_BOARD_SOURCES", "PLATFORMS", "build_operation_signals", "build_pid_board",
+           "default_platforms"]
 
 #: The PIDBoard's source folder.
 PID_BOARD_DIR = Path(__file__).resolve().parent / "examples" / "pid_board"
@@ -54,20 +59,37 @@ OPERATION_SIGNALS_SOURCES: tuple[Path, ...] = (
 )
 #: gcc flags: no -ffast-math, no fused multiply-add, so the arithmetic is plain IEEE double.
 _CFLAGS = ("-O2", "-std=gnu11", "-Wall", "-ffp-contract=off")
+#: The binaries an example FMU can carry: FMI 2.0 platform folder -> library suffix.
+PLATFORMS = {"linux64": ".so", "win64": ".dll"}
 
 
-def _compile(source: Path, binary: Path) -> None:
-    """Compile ``source`` into the shared library ``binary`` with gcc."""
-    compile_shared_library(source, binary, _CFLAGS, libraries=("-lm",))
+def default_platforms() -> tuple[str, ...]:
+    """``linux64``, and ``win64`` when its cross compiler is on PATH."""
+    return ("linux64", *(["win64"] if compiler_for("win64") else []))
 
 
-def _build_c_fmu(identifier: str, sources: tuple[Path, ...], dest: Path) -> Path:
+def _compile(source: Path, binary: Path, platform: str) -> None:
+    """Compile ``source`` into the shared library ``binary`` for ``platform``."""
+    compile_shared_library(source, binary, _CFLAGS, libraries=("-lm",), platform=platform)
+
+
+def _build_c_fmu(identifier: str, sources: tuple[Path, ...], dest: Path,
+                 platforms: Sequence[str] | None = None) -> Path:
     """Build ``dest/<identifier>.fmu`` from a C file and a model description.
 
-    The FMU holds ``modelDescription.xml`` and ``binaries/linux64/<identifier>.so``; it
-    is written under a temporary name in ``dest`` and renamed into place, so a reader
+    The FMU holds ``modelDescription.xml`` and ``binaries/<platform>/<identifier>.so``
+    (``.dll`` for win64) for each of ``platforms`` (default :func:`default_platforms`);
+    it is written under a temporary name in ``dest`` and renamed into place, so a reader
     never sees a partial FMU.
     """
+    platforms = default_platforms() if platforms is None else tuple(platforms)
+    for platform in platforms:
+        if platform not in PLATFORMS:
+            raise CompileError(f"platforms: each must be one of {sorted(PLATFORMS)}, got "
+                               f"{platform!r}")
+    if not platforms:
+        raise CompileError(f"platforms: {identifier} needs at least one of "
+                           f"{sorted(PLATFORMS)}")
     for source in sources:
         if not source.is_file():
             raise CompileError(f"{identifier} source not found: {source}")
@@ -76,31 +98,41 @@ def _build_c_fmu(identifier: str, sources: tuple[Path, ...], dest: Path) -> Path
     dest.mkdir(parents=True, exist_ok=True)
     target = dest / f"{identifier}.fmu"
     with tempfile.TemporaryDirectory(prefix=f"{identifier.lower()}_build_") as tmp:
-        binary = Path(tmp) / f"{identifier}.so"
-        _compile(c_file, binary)
+        binaries = {}
+        for platform in platforms:
+            name = f"binaries/{platform}/{identifier}{PLATFORMS[platform]}"
+            binaries[name] = Path(tmp) / platform / f"{identifier}{PLATFORMS[platform]}"
+            binaries[name].parent.mkdir()
+            _compile(c_file, binaries[name], platform)
         partial = dest / f".{identifier}.{uuid.uuid4().hex}.fmu.tmp"
         try:
             with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
                 archive.write(description, "modelDescription.xml")
-                archive.write(binary, f"binaries/linux64/{identifier}.so")
+                for name, binary in binaries.items():
+                    archive.write(binary, name)
             os.replace(partial, target)
         finally:
             partial.unlink(missing_ok=True)
     return target
 
 
-def build_pid_board(dest: Path) -> Path:
+def build_pid_board(dest: Path, platforms: Sequence[str] | None = None) -> Path:
     """Build ``dest/PIDBoard.fmu`` from :data:`PID_BOARD_SOURCES`.
 
-    The FMU holds ``modelDescription.xml`` and ``binaries/linux64/PIDBoard.so``,
-    compiled with gcc (``-O2 -std=gnu11 -Wall -shared -fPIC -ffp-contract=off``). It is
-    written under a temporary name in ``dest`` and renamed into place, so a reader
-    never sees a partial FMU.
+    The FMU holds ``modelDescription.xml``, ``binaries/linux64/PIDBoard.so``, compiled
+    with gcc (``-O2 -std=gnu11 -Wall -shared -fPIC -ffp-contract=off``), and
+    ``binaries/win64/PIDBoard.dll``, compiled from the same file with the same flags by
+    ``x86_64-w64-mingw32-gcc`` (``-static-libgcc`` instead of ``-fPIC``). It is written
+    under a temporary name in ``dest`` and renamed into place, so a reader never sees a
+    partial FMU.
 
     Parameters
     ----------
     dest : Path
         Output folder (created if needed).
+    platforms : sequence of str, optional
+        The binaries to build, of ``"linux64"``, ``"win64"``; default
+        :func:`default_platforms` (win64 only where its cross compiler is installed).
 
     Returns
     -------
@@ -110,22 +142,25 @@ def build_pid_board(dest: Path) -> Path:
     Raises
     ------
     CompileError
-        If a source is missing, gcc is missing or the compilation fails (with gcc's
-        messages).
+        If a source is missing, a compiler of ``platforms`` is missing or the
+        compilation fails (with the compiler's messages).
     """
-    return _build_c_fmu("PIDBoard", PID_BOARD_SOURCES, dest)
+    return _build_c_fmu("PIDBoard", PID_BOARD_SOURCES, dest, platforms)
 
 
-def build_operation_signals(dest: Path) -> Path:
+def build_operation_signals(dest: Path, platforms: Sequence[str] | None = None) -> Path:
     """Build ``dest/OperationSignals.fmu`` from :data:`OPERATION_SIGNALS_SOURCES`.
 
     Compiled like :func:`build_pid_board` (gcc ``-O2 -std=gnu11 -Wall -shared -fPIC
-    -ffp-contract=off``, ``-lm``) and written atomically the same way.
+    -ffp-contract=off``, ``-lm``; the win64 DLL with mingw-w64) and written atomically
+    the same way.
 
     Parameters
     ----------
     dest : Path
         Output folder (created if needed).
+    platforms : sequence of str, optional
+        As for :func:`build_pid_board`.
 
     Returns
     -------
@@ -135,6 +170,7 @@ def build_operation_signals(dest: Path) -> Path:
     Raises
     ------
     CompileError
-        If a source is missing, gcc is missing or the compilation fails.
+        If a source is missing, a compiler of ``platforms`` is missing or the
+        compilation fails.
     """
-    return _build_c_fmu("OperationSignals", OPERATION_SIGNALS_SOURCES, dest)
+    return _build_c_fmu("OperationSignals", OPERATION_SIGNALS_SOURCES, dest, platforms)

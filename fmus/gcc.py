@@ -1,4 +1,9 @@
-"""Compiling the C sources of the FMUs' binaries with gcc (the shim, the example FMUs)."""
+"""Compiling the C sources of the FMUs' binaries with gcc (the shim, the example FMUs).
+
+``linux64`` binaries are built with the machine's ``gcc``; ``win64`` DLLs with Debian's
+mingw-w64 cross compiler ``x86_64-w64-mingw32-gcc`` (package ``gcc-mingw-w64-x86-64``),
+linked with ``-static-libgcc`` so they need only ``KERNEL32.dll`` and ``msvcrt.dll``.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +12,14 @@ import subprocess
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["CompileError", "compile_shared_library", "fmi2_headers"]
+__all__ = ["COMPILERS", "CompileError", "compile_shared_library", "compiler_for",
+           "fmi2_headers"]
+
+#: The compiler of each FMI 2.0 platform folder, first found on PATH; and its extra flags.
+COMPILERS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "linux64": (("gcc", "cc"), ("-fPIC",)),
+    "win64": (("x86_64-w64-mingw32-gcc",), ("-static-libgcc",)),
+}
 
 
 class CompileError(RuntimeError):
@@ -33,29 +45,50 @@ def fmi2_headers() -> Path:
     return folder
 
 
-def compile_shared_library(source: Path, out: Path, flags: Sequence[str],
-                           include: Sequence[Path] = (), libraries: Sequence[str] = ()) -> Path:
-    """``gcc -shared -fPIC FLAGS -I... -o OUT SOURCE LIBRARIES``; returns ``out``.
-
-    The FMI 2.0 headers (:func:`fmi2_headers`) are always on the include path.
+def compiler_for(platform: str) -> str | None:
+    """The path of the compiler for ``platform`` (a key of :data:`COMPILERS`), or None
+    when it is not on PATH.
 
     Raises
     ------
     CompileError
-        gcc missing or failing (with gcc's messages).
+        If ``platform`` is not one of :data:`COMPILERS`.
     """
-    gcc = shutil.which("gcc") or shutil.which("cc")
+    if platform not in COMPILERS:
+        raise CompileError(f"platform must be one of {sorted(COMPILERS)}, got {platform!r}")
+    for name in COMPILERS[platform][0]:
+        found = shutil.which(name)
+        if found:
+            return found
+    return None
+
+
+def compile_shared_library(source: Path, out: Path, flags: Sequence[str],
+                           include: Sequence[Path] = (), libraries: Sequence[str] = (),
+                           platform: str = "linux64") -> Path:
+    """``gcc -shared -fPIC FLAGS -I... -o OUT SOURCE LIBRARIES``; returns ``out``.
+
+    The FMI 2.0 headers (:func:`fmi2_headers`) are always on the include path. With
+    ``platform="win64"`` the compiler is ``x86_64-w64-mingw32-gcc`` and ``-fPIC`` is
+    replaced by ``-static-libgcc`` (:data:`COMPILERS`).
+
+    Raises
+    ------
+    CompileError
+        The compiler missing or failing (with its messages).
+    """
+    gcc, name = compiler_for(platform), COMPILERS[platform][0][0]
     if gcc is None:
-        raise CompileError(f"gcc not found on PATH: it compiles {source.name} into an FMU "
-                           "binary")
+        raise CompileError(f"{name} not found on PATH: it compiles {source.name} into an "
+                           f"FMU binary{'' if platform == 'linux64' else f' for {platform}'}")
     includes = [f"-I{folder}" for folder in (*include, fmi2_headers())]
-    command = [gcc, "-shared", "-fPIC", *flags, *includes, "-o", str(out), str(source),
-               *libraries]
+    command = [gcc, "-shared", *COMPILERS[platform][1], *flags, *includes, "-o", str(out),
+               str(source), *libraries]
     try:
         done = subprocess.run(command, capture_output=True, text=True, check=False)
     except OSError as exc:
-        raise CompileError(f"cannot run gcc ({gcc}): {exc}") from None
+        raise CompileError(f"cannot run {name} ({gcc}): {exc}") from None
     if done.returncode != 0:
-        raise CompileError(f"gcc failed on {source.name} (exit status {done.returncode}): "
+        raise CompileError(f"{name} failed on {source.name} (exit status {done.returncode}): "
                            f"{done.stderr.strip()}")
     return out

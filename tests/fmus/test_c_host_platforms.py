@@ -30,7 +30,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fmus.example_fmus import build_operation_signals, build_pid_board
+import fmus.gcc
+from fmus.example_fmus import build_operation_signals, build_pid_board, default_platforms
 from fmus.gcc import CompileError, compile_shared_library
 from scenarios.cosim.latency import percentiles_us
 from tests.fmus.c_host.hosts import CHost, parse_report
@@ -256,3 +257,20 @@ def test_a_bad_plan_item_is_named_in_one_line(linux64_host, example_folders, tmp
     done = linux64_host.run(plan, tmp_path / "signals.txt", tmp_path / "out.csv")
     assert done.returncode == 1
     assert done.stderr.strip().splitlines() == [f"fmi2_cosim_host: {message}"]
+
+
+def test_the_win64_dll_is_built_where_mingw_is_installed(tmp_path, monkeypatch):
+    which = fmus.gcc.shutil.which
+    monkeypatch.setattr(fmus.gcc.shutil, "which",
+                        lambda name: None if "mingw" in name else which(name))
+    assert default_platforms() == ("linux64",)
+    with zipfile.ZipFile(build_pid_board(tmp_path)) as archive:
+        assert sorted(archive.namelist()) == ["binaries/linux64/PIDBoard.so",
+                                              "modelDescription.xml"]
+    with pytest.raises(CompileError, match=r"^x86_64-w64-mingw32-gcc not found on PATH: it "
+                                           r"compiles pid_board.c into an FMU binary for "
+                                           r"win64$"):
+        build_pid_board(tmp_path / "win", ("linux64", "win64"))
+    with pytest.raises(CompileError, match=r"^platforms: each must be one of \['linux64', "
+                                           r"'win64'\], got 'darwin64'$"):
+        build_pid_board(tmp_path, ("darwin64",))
