@@ -212,20 +212,24 @@ def test_the_timing_lines_are_complete(host, example_folders, tmp_path):
 
 
 def test_a_paced_run_reports_as_realtime_does(host, example_folders, tmp_path):
-    """1 ms steps (slow enough for any machine), 300 of them, one set-up step: the
-    line's percentiles are those of the step log, the run lasts at least 299 h, and
-    the results are those of the unpaced run."""
+    """1 ms steps (slow enough for any machine), 300 of them, one set-up step, real-time
+    priority 1 asked for: the line's percentiles are those of the step log, the run lasts
+    at least 298 h, and the results are those of the unpaced run. The priority is in
+    force, or refused in one line (not root) and the run goes on."""
     n, h = 300, 1e-3
-    extra = ("realtime 1", f"step_log {host.native_path(tmp_path / 'steps.txt')}")
+    extra = ("realtime 1", "priority 1",
+             f"step_log {host.native_path(tmp_path / 'steps.txt')}")
     lines, signals, _ = _example_plan(host, example_folders, extra)
     lines = [line.replace(f"steps {STEPS}", f"steps {n}").replace(f"step {H!r}", f"step {h}")
              for line in lines]
-    paced, report, _ = _run(host, tmp_path, lines, signals[:n], "paced")
+    paced, report, done = _run(host, tmp_path, lines, signals[:n], "paced")
     unpaced, _, _ = _run(host, tmp_path, [line for line in lines if line not in extra],
                          signals[:n], "unpaced")
     np.testing.assert_array_equal(paced, unpaced)
     rt = report["realtime"]
     assert rt["steps"] == n - 1 and rt["step_us"] == rt["deadline_us"] == 1000.0
+    refused = [line for line in done.stderr.splitlines() if "priority 1 refused" in line]
+    assert (rt["priority"], len(refused)) in ((1.0, 0), (0.0, 1))
     log = np.loadtxt(tmp_path / "steps.txt", dtype=np.int64)
     np.testing.assert_array_equal(log[:, 0], np.arange(1, n + 1))
     paced_steps = log[1:]  # the set-up step apart

@@ -20,6 +20,10 @@
  *   deadline_s D | spin_s S | setup_steps M (pacing: a step is due D after its release,
  *                                            default H; spin S before a release, default
  *                                            300e-6; M unpaced set-up steps, default 1)
+ *   priority P                              (1 ... 99: real-time scheduling while
+ *                                            stepping, SCHED_FIFO P and locked memory on
+ *                                            Linux, the time-critical class on Windows;
+ *                                            refused: one line on stderr, run on)
  *   step_log PATH                           (write each step's computation and lateness,
  *                                            ns, to PATH: "k computation lateness")
  * SIGNALS: one line per step k = 0..N-1: the operation signals at t0 + k h.
@@ -199,13 +203,26 @@ static void read_signals(const char *path, long steps) {
     signals = all_signals;
 }
 
-static void write_row(FILE *out, double t) {
-    fprintf(out, "%.17g", t);
-    for (int j = 0; j < n_signals; j++) fprintf(out, ",%.17g", signals[j]);
+/* The CSV's columns: the time, the signals, every unit's outputs in ORDER. */
+static int n_columns(void) {
+    int n = 1 + n_signals;
+    for (int k = 0; k < n_order; k++) n += units[order[k]].n_out;
+    return n;
+}
+
+/* The row at time t into row[0 .. n_columns()). */
+static void fill_row(double *row, double t) {
+    int n = 0;
+    row[n++] = t;
+    for (int j = 0; j < n_signals; j++) row[n++] = signals[j];
     for (int k = 0; k < n_order; k++) {
         const Unit *u = &units[order[k]];
-        for (int j = 0; j < u->n_out; j++) fprintf(out, ",%.17g", u->out_val[j]);
+        for (int j = 0; j < u->n_out; j++) row[n++] = u->out_val[j];
     }
+}
+
+static void write_row(FILE *out, const double *row, int n) {
+    for (int j = 0; j < n; j++) fprintf(out, j ? ",%.17g" : "%.17g", row[j]);
     fprintf(out, "\n");
 }
 
@@ -213,7 +230,7 @@ static void write_row(FILE *out, double t) {
 typedef struct {
     double h, t0, deadline_s, spin_s;
     long steps, setup_steps;
-    int logging, realtime;
+    int logging, realtime, priority;
     char step_log[LINE];
 } Settings;
 
@@ -234,7 +251,7 @@ static long integer(const char *text, const char *item, const char *line) {
 /* First pass over PLAN: settings, units (loading their FMUs), inputs, outputs, order;
  * the parameters are set later, per unit. */
 static Settings read_plan(FILE *plan) {
-    Settings s = {0.0, 0.0, -1.0, 300e-6, 0, 1, 0, 0, ""};
+    Settings s = {0.0, 0.0, -1.0, 300e-6, 0, 1, 0, 0, 0, ""};
     char line[LINE];
     while (fgets(line, sizeof line, plan)) {
         line[strcspn(line, "\r\n")] = '\0';
@@ -261,6 +278,9 @@ static Settings read_plan(FILE *plan) {
         } else if (strcmp(word, "setup_steps") == 0) {
             s.setup_steps = integer(rest, word, line);
             if (s.setup_steps < 0) die("plan: setup_steps must be >= 0, got: %s", line);
+        } else if (strcmp(word, "priority") == 0) {
+            s.priority = (int)integer(rest, word, line);
+            if (s.priority < 0 || s.priority > 99) die("plan: priority must be 0 ... 99");
         } else if (strcmp(word, "step_log") == 0) {
             if (*rest == '\0') die("plan: step_log needs a path, got: %s", line);
             snprintf(s.step_log, sizeof s.step_log, "%s", rest);
@@ -405,11 +425,29 @@ int main(int argc, char **argv) {
            (double)(instantiated_ns - main_ns) * ms, (double)(instantiated_ns - first_ns) * ms,
            ((double)initialised_ns - start_ns) * ms, (double)(initialised_ns - first_ns) * ms,
            (double)resolution_ns * ms, PLATFORM_FOLDER);
-    write_row(out, s.t0);
+    /* paced, the rows are kept in memory and written after the run, as the Python
+     * master records them; unpaced, each is written after its step */
+    int columns = n_columns();
+    size_t rows = s.realtime ? (size_t)s.steps + 1 : 1;
+    if ((double)rows * columns * sizeof(double) > 1e9)
+        die("plan: a paced run of %ld steps keeps %d columns in memory, over 1 GB", s.steps,
+            columns);
+    double *records = malloc(rows * (size_t)columns * sizeof(double));
+    if (records == NULL) die("no memory for the records of %ld steps", s.steps);
+    fill_row(records, s.t0);
+    if (!s.realtime) write_row(out, records, columns);
 
     Pacer pacer;
     if (pacer_init(&pacer, s.realtime, s.h, s.deadline_s, s.spin_s, s.setup_steps, s.steps))
         die("no memory for the step records of %ld steps", s.steps);
+    if (s.priority) { /* after the set-up, before the stepping */
+        char error[256] = "";
+        if (platform_realtime_priority(s.priority, error, sizeof error) != 0) {
+            fprintf(stderr, "fmi2_cosim_host: priority %d refused, normal scheduling: %s\n",
+                    s.priority, error);
+            s.priority = 0;
+        }
+    }
     int64_t began = platform_now_ns();
     for (long k = 1; k <= s.steps; k++) {
         double t = s.t0 + (double)(k - 1) * s.h;
@@ -422,13 +460,23 @@ int main(int argc, char **argv) {
             get_outputs(u);
         }
         pacer_after_step(&pacer, k);
-        write_row(out, s.t0 + (double)k * s.h); /* after the step's end: in its slack */
+        if (s.realtime) {
+            fill_row(records + (size_t)k * (size_t)columns, s.t0 + (double)k * s.h);
+        } else {
+            fill_row(records, s.t0 + (double)k * s.h);
+            write_row(out, records, columns); /* after the step's end */
+        }
     }
     double wall = (double)(platform_now_ns() - began) * 1e-9;
     printf("steps %ld, stepping wall time %.6f s, %.1f us per macro step (with the CSV)\n",
            s.steps, wall, 1e6 * wall / (double)s.steps);
     pacer_print_step_time(&pacer, stdout);
-    if (s.realtime) pacer_print_realtime(&pacer, stdout);
+    if (s.realtime) {
+        pacer_print_realtime(&pacer, s.priority, stdout);
+        for (long k = 0; k <= s.steps; k++)
+            write_row(out, records + (size_t)k * (size_t)columns, columns);
+    }
+    free(records);
     if (s.step_log[0] && pacer_write_log(&pacer, s.step_log) != 0)
         die("cannot write the step log %s", s.step_log);
     pacer_free(&pacer);

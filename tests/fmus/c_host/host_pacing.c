@@ -107,7 +107,7 @@ void pacer_print_step_time(const Pacer *pacer, FILE *out) {
             pacer->steps ? total / (double)pacer->steps / 1e3 : NAN, total / 1e9);
 }
 
-void pacer_print_realtime(const Pacer *pacer, FILE *out) {
+void pacer_print_realtime(const Pacer *pacer, int priority, FILE *out) {
     long setup = pacer->setup_steps < pacer->steps ? pacer->setup_steps : pacer->steps;
     long n = pacer->steps - setup, misses = 0;
     for (long i = setup; i < pacer->steps; i++) misses += pacer->lateness_ns[i] > 0;
@@ -118,8 +118,8 @@ void pacer_print_realtime(const Pacer *pacer, FILE *out) {
             n ? 100.0 * (double)misses / (double)n : 0.0);
     print_quantiles(out, "computation_", pacer->computation_ns + setup, n);
     print_quantiles(out, "lateness_", pacer->lateness_ns + setup, n);
-    fprintf(out, " wall_time_s=%.6f real_time_factor=%.6f too_slow=%d setup_us=", wall,
-            wall > 0 ? (double)n * h_s / wall : NAN, 2 * misses > n);
+    fprintf(out, " wall_time_s=%.6f real_time_factor=%.6f too_slow=%d priority=%d setup_us=",
+            wall, wall > 0 ? (double)n * h_s / wall : NAN, 2 * misses > n, priority);
     for (long i = 0; i < setup; i++)
         fprintf(out, "%s%.3f", i ? "," : "", (double)pacer->computation_ns[i] / 1e3);
     fprintf(out, "\n");

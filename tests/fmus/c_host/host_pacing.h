@@ -39,9 +39,9 @@ void pacer_after_step(Pacer *pacer, long k);
 void pacer_print_step_time(const Pacer *pacer, FILE *out);
 /* "realtime steps=... step_us=... deadline_us=... misses=... miss_percent=...
  *  computation_{median,p99,p999,max}_us=... lateness_{median,p99,p999,max}_us=...
- *  wall_time_s=... real_time_factor=... too_slow=0|1 setup_us=a,b": the paced steps, as
- *  RealTimeReport. */
-void pacer_print_realtime(const Pacer *pacer, FILE *out);
+ *  wall_time_s=... real_time_factor=... too_slow=0|1 priority=P setup_us=a,b": the paced
+ *  steps, as RealTimeReport (priority: the real-time priority in force, 0 = none). */
+void pacer_print_realtime(const Pacer *pacer, int priority, FILE *out);
 /* Write "k computation_ns lateness_ns" per recorded step (lateness 0 unpaced and in the
  * set-up steps) to path; 0, or -1 if it cannot be written. */
 int pacer_write_log(const Pacer *pacer, const char *path);

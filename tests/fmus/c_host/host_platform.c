@@ -124,6 +124,16 @@ void platform_sleep_until_ns(int64_t t) {
         WaitForSingleObject(timer, INFINITE);
 }
 
+int platform_realtime_priority(int priority, char *error, size_t size) {
+    (void)priority;
+    if (!SetPriorityClass(GetCurrentProcess(), REALTIME_PRIORITY_CLASS) ||
+        !SetThreadPriority(GetCurrentThread(), THREAD_PRIORITY_TIME_CRITICAL)) {
+        snprintf(error, size, "SetPriorityClass/SetThreadPriority error %lu", GetLastError());
+        return -1;
+    }
+    return 0;
+}
+
 int64_t platform_since_process_start_ns(int64_t *resolution_ns) {
     FILETIME created, exited, kernel, user, now;
     *resolution_ns = 100;
@@ -140,7 +150,10 @@ int64_t platform_since_process_start_ns(int64_t *resolution_ns) {
 #else /* --------------------------------------------------------- POSIX: Linux, macOS */
 
 #include <dlfcn.h>
+#include <errno.h>
 #include <limits.h>
+#include <sched.h>
+#include <sys/mman.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -191,6 +204,26 @@ void platform_sleep_until_ns(int64_t t) {
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &due, NULL) != 0) {
         /* EINTR: sleep on to the same absolute time */
     }
+#endif
+}
+
+int platform_realtime_priority(int priority, char *error, size_t size) {
+#ifdef __APPLE__
+    (void)priority;
+    snprintf(error, size, "not implemented on macOS");
+    return -1;
+#else
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) { /* no page faults while stepping */
+        snprintf(error, size, "mlockall: %s", strerror(errno));
+        return -1;
+    }
+    struct sched_param param = {.sched_priority = priority};
+    if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {
+        snprintf(error, size, "sched_setscheduler SCHED_FIFO %d: %s", priority, strerror(errno));
+        munlockall();
+        return -1;
+    }
+    return 0;
 #endif
 }
 

@@ -40,6 +40,11 @@ int64_t platform_now_ns(void);
  * (Linux: clock_nanosleep TIMER_ABSTIME; Windows: a high-resolution waitable timer). */
 void platform_sleep_until_ns(int64_t t);
 
+/* Real-time scheduling for the calling thread: Linux SCHED_FIFO at priority (1 ... 99)
+ * and all memory locked; Windows the REALTIME_PRIORITY_CLASS (HIGH without the
+ * privilege) and THREAD_PRIORITY_TIME_CRITICAL. 0, or -1 with the reason in error. */
+int platform_realtime_priority(int priority, char *error, size_t size);
+
 /* Time since the operating system created this process (ns), -1 if unknown; its
  * resolution in *resolution_ns (Linux: one clock tick of /proc/self/stat, 10 ms;
  * Windows: GetProcessTimes, 100 ns). */
