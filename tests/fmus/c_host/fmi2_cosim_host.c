@@ -4,7 +4,8 @@
  *   fmi2_cosim_host PLAN SIGNALS OUT.csv
  *
  * One source for linux64 (gcc), win64 (x86_64-w64-mingw32-gcc) and darwin64 (clang): the
- * platform layer is host_platform.c, the timing and pacing host_pacing.c.
+ * plan and the units are host_plan.c, the platform layer host_platform.c, the timing and
+ * pacing host_pacing.c; this file runs the co-simulation.
  *
  * PLAN (text, one item per line, written by tests/fmus/test_c_host.py):
  *   step H | steps N | start T0 | logging 0|1
@@ -57,59 +58,8 @@
 
 #include "fmi2Functions.h"
 #include "host_pacing.h"
+#include "host_plan.h"
 #include "host_platform.h"
-
-#define MAX_UNITS 16
-#define MAX_LIBS 16
-#define MAX_VARS 256
-#define MAX_SIGNALS 16
-#define LINE 8192
-
-typedef struct {
-    char dir[LINE], id[256];
-    void *handle;
-    fmi2InstantiateTYPE *instantiate;
-    fmi2FreeInstanceTYPE *free_instance;
-    fmi2SetupExperimentTYPE *setup;
-    fmi2EnterInitializationModeTYPE *enter_init;
-    fmi2ExitInitializationModeTYPE *exit_init;
-    fmi2TerminateTYPE *terminate;
-    fmi2SetRealTYPE *set_real;
-    fmi2GetRealTYPE *get_real;
-    fmi2SetIntegerTYPE *set_integer;
-    fmi2SetBooleanTYPE *set_boolean;
-    fmi2SetStringTYPE *set_string;
-    fmi2DoStepTYPE *do_step;
-} Library;
-
-typedef struct {
-    char name[256], guid[256];
-    Library *lib;
-    fmi2Component c;
-    fmi2ValueReference in_vr[MAX_VARS], out_vr[MAX_VARS];
-    int in_src[MAX_VARS], in_index[MAX_VARS];
-    double in_val[MAX_VARS], out_val[MAX_VARS];
-    int n_in, n_out;
-} Unit;
-
-static Library libs[MAX_LIBS];
-static int n_libs;
-static Unit units[MAX_UNITS];
-static int n_units;
-static int order[MAX_UNITS], n_order;
-static double *all_signals; /* steps x n_signals, read before the run */
-static const double *signals; /* the current step's row */
-static int n_signals;
-
-static void die(const char *format, ...) {
-    va_list args;
-    va_start(args, format);
-    fprintf(stderr, "fmi2_cosim_host: ");
-    vfprintf(stderr, format, args);
-    fprintf(stderr, "\n");
-    va_end(args);
-    exit(1);
-}
 
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
@@ -125,47 +75,6 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
 
 static const fmi2CallbackFunctions CALLBACKS = {logger, calloc, free, NULL, NULL};
 
-static void check(fmi2Status status, const Unit *u, const char *function) {
-    if (status > fmi2Warning) die("unit %s: %s returned status %d", u->name, function, status);
-}
-
-static void *symbol(Library *lib, const char *name) {
-    void *f = platform_symbol(lib->handle, name);
-    if (f == NULL) die("%s: no symbol %s", lib->id, name);
-    return f;
-}
-
-static Library *library(const char *dir, const char *id) {
-    for (int k = 0; k < n_libs; k++)
-        if (strcmp(libs[k].dir, dir) == 0 && strcmp(libs[k].id, id) == 0) return &libs[k];
-    if (n_libs == MAX_LIBS) die("too many FMUs");
-    Library *lib = &libs[n_libs++];
-    snprintf(lib->dir, sizeof lib->dir, "%s", dir);
-    snprintf(lib->id, sizeof lib->id, "%s", id);
-    char path[LINE + 300], error[1024] = "";
-    platform_binary_path(dir, id, path, sizeof path);
-    lib->handle = platform_load(path, error, sizeof error);
-    if (lib->handle == NULL) die("cannot load %s: %s", path, error);
-    lib->instantiate = (fmi2InstantiateTYPE *)symbol(lib, "fmi2Instantiate");
-    lib->free_instance = (fmi2FreeInstanceTYPE *)symbol(lib, "fmi2FreeInstance");
-    lib->setup = (fmi2SetupExperimentTYPE *)symbol(lib, "fmi2SetupExperiment");
-    lib->enter_init =
-        (fmi2EnterInitializationModeTYPE *)symbol(lib, "fmi2EnterInitializationMode");
-    lib->exit_init = (fmi2ExitInitializationModeTYPE *)symbol(lib, "fmi2ExitInitializationMode");
-    lib->terminate = (fmi2TerminateTYPE *)symbol(lib, "fmi2Terminate");
-    lib->set_real = (fmi2SetRealTYPE *)symbol(lib, "fmi2SetReal");
-    lib->get_real = (fmi2GetRealTYPE *)symbol(lib, "fmi2GetReal");
-    lib->set_integer = (fmi2SetIntegerTYPE *)symbol(lib, "fmi2SetInteger");
-    lib->set_boolean = (fmi2SetBooleanTYPE *)symbol(lib, "fmi2SetBoolean");
-    lib->set_string = (fmi2SetStringTYPE *)symbol(lib, "fmi2SetString");
-    lib->do_step = (fmi2DoStepTYPE *)symbol(lib, "fmi2DoStep");
-    return lib;
-}
-static Unit *unit_at(int k) {
-    if (k < 0 || k >= n_units) die("plan: no unit %d", k);
-    return &units[k];
-}
-
 static void set_inputs(Unit *u) {
     for (int j = 0; j < u->n_in; j++)
         u->in_val[j] = u->in_src[j] < 0 ? signals[u->in_index[j]]
@@ -176,31 +85,6 @@ static void set_inputs(Unit *u) {
 static void get_outputs(Unit *u) {
     if (u->n_out)
         check(u->lib->get_real(u->c, u->out_vr, u->n_out, u->out_val), u, "fmi2GetReal");
-}
-
-/* Every line of SIGNALS (steps of them, the same number of values each) into all_signals. */
-static void read_signals(const char *path, long steps) {
-    FILE *file = fopen(path, "r");
-    if (file == NULL) die("cannot read %s", path);
-    all_signals = calloc((size_t)steps * MAX_SIGNALS, sizeof(double));
-    if (all_signals == NULL) die("%s: no memory for %ld steps of signals", path, steps);
-    char line[LINE];
-    for (long k = 0; k < steps; k++) {
-        if (fgets(line, sizeof line, file) == NULL)
-            die(k ? "%s: no signals for step %ld" : "%s: no signals for t0", path, k + 1);
-        int n = 0;
-        char *p = line, *end;
-        for (double v = strtod(p, &end); end != p && n < MAX_SIGNALS; v = strtod(p, &end)) {
-            all_signals[k * MAX_SIGNALS + n++] = v;
-            p = end;
-        }
-        if (k == 0) n_signals = n;
-        if (n == 0) die("%s: line %ld has no numbers", path, k + 1);
-        if (n != n_signals)
-            die("%s: line %ld has %d values, expected %d", path, k + 1, n, n_signals);
-    }
-    fclose(file);
-    signals = all_signals;
 }
 
 /* The CSV's columns: the time, the signals, every unit's outputs in ORDER. */
@@ -224,152 +108,6 @@ static void fill_row(double *row, double t) {
 static void write_row(FILE *out, const double *row, int n) {
     for (int j = 0; j < n; j++) fprintf(out, j ? ",%.17g" : "%.17g", row[j]);
     fprintf(out, "\n");
-}
-
-/* The plan's settings (the units, inputs, outputs and order live in the globals). */
-typedef struct {
-    double h, t0, deadline_s, spin_s;
-    long steps, setup_steps;
-    int logging, realtime, priority;
-    char step_log[LINE];
-} Settings;
-
-static double number(const char *text, const char *item, const char *line) {
-    char *end;
-    double v = strtod(text, &end);
-    if (end == text || !isfinite(v)) die("plan: %s needs a number, got: %s", item, line);
-    return v;
-}
-
-static long integer(const char *text, const char *item, const char *line) {
-    char *end;
-    long v = strtol(text, &end, 10);
-    if (end == text) die("plan: %s needs an integer, got: %s", item, line);
-    return v;
-}
-
-/* First pass over PLAN: settings, units (loading their FMUs), inputs, outputs, order;
- * the parameters are set later, per unit. */
-static Settings read_plan(FILE *plan) {
-    Settings s = {0.0, 0.0, -1.0, 300e-6, 0, 1, 0, 0, 0, ""};
-    char line[LINE];
-    while (fgets(line, sizeof line, plan)) {
-        line[strcspn(line, "\r\n")] = '\0';
-        char word[32] = "";
-        int used = 0;
-        if (sscanf(line, "%31s %n", word, &used) < 1 || word[0] == '#') continue;
-        char *rest = line + used;
-        if (strcmp(word, "step") == 0) {
-            s.h = number(rest, word, line);
-        } else if (strcmp(word, "steps") == 0) {
-            s.steps = integer(rest, word, line);
-        } else if (strcmp(word, "start") == 0) {
-            s.t0 = number(rest, word, line);
-        } else if (strcmp(word, "logging") == 0) {
-            s.logging = (int)integer(rest, word, line);
-        } else if (strcmp(word, "realtime") == 0) {
-            s.realtime = (int)integer(rest, word, line);
-        } else if (strcmp(word, "deadline_s") == 0) {
-            s.deadline_s = number(rest, word, line);
-            if (s.deadline_s <= 0.0) die("plan: deadline_s must be > 0, got: %s", line);
-        } else if (strcmp(word, "spin_s") == 0) {
-            s.spin_s = number(rest, word, line);
-            if (s.spin_s < 0.0) die("plan: spin_s must be >= 0, got: %s", line);
-        } else if (strcmp(word, "setup_steps") == 0) {
-            s.setup_steps = integer(rest, word, line);
-            if (s.setup_steps < 0) die("plan: setup_steps must be >= 0, got: %s", line);
-        } else if (strcmp(word, "priority") == 0) {
-            s.priority = (int)integer(rest, word, line);
-            if (s.priority < 0 || s.priority > 99) die("plan: priority must be 0 ... 99");
-        } else if (strcmp(word, "step_log") == 0) {
-            if (*rest == '\0') die("plan: step_log needs a path, got: %s", line);
-            snprintf(s.step_log, sizeof s.step_log, "%s", rest);
-        } else if (strcmp(word, "unit") == 0) {
-            if (n_units == MAX_UNITS) die("too many units");
-            Unit *u = &units[n_units];
-            char dir[LINE], id[256];
-            if (sscanf(rest, "%255s %8191s %255s %255s", u->name, dir, id, u->guid) != 4)
-                die("plan: bad unit line: %s", line);
-            u->lib = library(dir, id);
-            n_units++;
-        } else if (strcmp(word, "input") == 0) {
-            int k, src, index;
-            unsigned vr;
-            if (sscanf(rest, "%d %u %d %d", &k, &vr, &src, &index) != 4)
-                die("plan: bad input line: %s", line);
-            Unit *u = unit_at(k);
-            if (u->n_in == MAX_VARS) die("too many inputs");
-            u->in_vr[u->n_in] = vr;
-            u->in_src[u->n_in] = src;
-            u->in_index[u->n_in++] = index;
-        } else if (strcmp(word, "output") == 0) {
-            int k;
-            unsigned vr;
-            if (sscanf(rest, "%d %u", &k, &vr) != 2) die("plan: bad output line: %s", line);
-            Unit *u = unit_at(k);
-            if (u->n_out == MAX_VARS) die("too many outputs");
-            u->out_vr[u->n_out++] = vr;
-        } else if (strcmp(word, "order") == 0) {
-            char *p = rest, *end;
-            for (long k = strtol(p, &end, 10); end != p; k = strtol(p, &end, 10)) {
-                if (n_order == MAX_UNITS) die("plan: order names too many units: %s", line);
-                order[n_order++] = (int)k;
-                p = end;
-            }
-        } else if (strcmp(word, "param") != 0 && strcmp(word, "sparam") != 0) {
-            die("plan: unknown item %s in: %s", word, line);
-        }
-    }
-    if (s.h <= 0.0 || s.steps <= 0 || n_units == 0 || n_order != n_units)
-        die("plan: step, steps, units and an order naming every unit are required");
-    if (s.realtime != 0 && s.realtime != 1) die("plan: realtime must be 0 or 1");
-    if (s.deadline_s < 0.0) s.deadline_s = s.h;
-    for (int k = 0; k < n_order; k++) unit_at(order[k]);
-    return s;
-}
-
-/* Set unit k's param and sparam lines of PLAN. */
-static void set_parameters(FILE *plan, int k) {
-    Unit *u = &units[k];
-    char line[LINE];
-    rewind(plan);
-    while (fgets(line, sizeof line, plan)) {
-        line[strcspn(line, "\r\n")] = '\0';
-        int unit, used = 0;
-        unsigned vr;
-        char type;
-        if (sscanf(line, "param %d %c %u %n", &unit, &type, &vr, &used) == 3 && used &&
-            unit == k) {
-            const char *value = line + used;
-            if (type == 'R') {
-                fmi2Real v = number(value, "param", line);
-                check(u->lib->set_real(u->c, &vr, 1, &v), u, "fmi2SetReal");
-            } else if (type == 'I') {
-                fmi2Integer v = (fmi2Integer)integer(value, "param", line);
-                check(u->lib->set_integer(u->c, &vr, 1, &v), u, "fmi2SetInteger");
-            } else if (type == 'B') {
-                fmi2Boolean v = integer(value, "param", line) ? fmi2True : fmi2False;
-                check(u->lib->set_boolean(u->c, &vr, 1, &v), u, "fmi2SetBoolean");
-            } else {
-                die("plan: bad parameter type in: %s", line);
-            }
-        } else if (sscanf(line, "sparam %d %u %n", &unit, &vr, &used) == 2 && unit == k) {
-            fmi2String v = line + used;
-            check(u->lib->set_string(u->c, &vr, 1, &v), u, "fmi2SetString");
-        }
-    }
-}
-
-/* Every input names an existing source and output. */
-static void check_inputs(void) {
-    for (int k = 0; k < n_units; k++)
-        for (int j = 0; j < units[k].n_in; j++) {
-            int src = units[k].in_src[j], index = units[k].in_index[j];
-            int n = src < 0 ? n_signals : unit_at(src)->n_out;
-            if (index < 0 || index >= n)
-                die("plan: input %d of unit %s reads output %d of %s, which has %d", j,
-                    units[k].name, index, src < 0 ? "the signals" : units[src].name, n);
-        }
 }
 
 int main(int argc, char **argv) {

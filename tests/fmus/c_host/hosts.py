@@ -36,8 +36,8 @@ __all__ = ["PLATFORMS", "SOURCES", "CHost", "HostUnavailableError", "WineSetup",
 HERE = Path(__file__).resolve().parent
 #: The host's C sources and headers.
 SOURCES = tuple(HERE / name for name in ("fmi2_cosim_host.c", "host_platform.c",
-                                         "host_pacing.c", "host_platform.h",
-                                         "host_pacing.h"))
+                                         "host_pacing.c", "host_plan.c", "host_platform.h",
+                                         "host_pacing.h", "host_plan.h"))
 #: Platform -> (compiler, Debian package, flags after the sources).
 PLATFORMS: dict[str, tuple[str, str, tuple[str, ...]]] = {
     "linux64": ("gcc", "gcc", ("-ldl", "-lm")),
