@@ -34,7 +34,8 @@ import fmus.gcc
 from fmus.example_fmus import build_operation_signals, build_pid_board, default_platforms
 from fmus.gcc import CompileError, compile_shared_library
 from scenarios.cosim.latency import percentiles_us
-from tests.fmus.c_host.hosts import CHost, parse_report
+from tests.fmus.c_host import hosts
+from tests.fmus.c_host.hosts import CHost, HostUnavailableError, parse_report
 
 PROBE_SOURCE = Path(__file__).with_name("c_host") / "resource_probe.c"
 SUFFIX = {"linux64": ".so", "win64": ".dll"}
@@ -55,13 +56,10 @@ def host(request) -> CHost:
 
 @pytest.fixture(scope="module")
 def example_folders(tmp_path_factory) -> dict[str, Path]:
-    """The extracted PIDBoard and OperationSignals FMUs, built for both platforms."""
+    """The extracted PIDBoard and OperationSignals FMUs, built for linux64 and, where
+    mingw-w64 is installed, win64."""
     dest = tmp_path_factory.mktemp("examples")
-    try:
-        fmus = [build_pid_board(dest, ("linux64", "win64")),
-                build_operation_signals(dest, ("linux64", "win64"))]
-    except CompileError as exc:
-        pytest.skip(f"example FMUs for win64: {str(exc).splitlines()[0]}")
+    fmus = [build_pid_board(dest), build_operation_signals(dest)]
     folders = {}
     for fmu in fmus:
         with zipfile.ZipFile(fmu) as archive:
@@ -144,6 +142,8 @@ def test_the_example_fmus_carry_a_win64_dll_like_their_linux_binary(example_fold
     folder = example_folders[name]
     so = folder / "binaries" / "linux64" / f"{name}.so"
     dll = folder / "binaries" / "win64" / f"{name}.dll"
+    if not dll.is_file():
+        pytest.skip("example FMUs: no win64 DLL, x86_64-w64-mingw32-gcc not found on PATH")
     linux = {s for s in _exports(so, "linux64") if s.startswith("fmi2")}
     assert len(linux) == 34  # the 25 common and 9 co-simulation functions of FMI 2.0
     assert {s for s in _exports(dll, "win64") if s.startswith("fmi2")} == linux
@@ -278,3 +278,20 @@ def test_the_win64_dll_is_built_where_mingw_is_installed(tmp_path, monkeypatch):
     with pytest.raises(CompileError, match=r"^platforms: each must be one of \['linux64', "
                                            r"'win64'\], got 'darwin64'$"):
         build_pid_board(tmp_path, ("darwin64",))
+
+
+@pytest.mark.parametrize(("missing", "call", "reason"), [
+    ("x86_64-w64-mingw32-gcc", lambda tmp: hosts.build_host("win64", tmp),
+     "win64 C host: x86_64-w64-mingw32-gcc not found on PATH (Debian: apt-get install "
+     "gcc-mingw-w64-x86-64)"),
+    ("wine", lambda tmp: hosts.wine_setup(),
+     "win64 C host: wine not found on PATH (Debian: apt-get install wine64)"),
+])
+def test_a_missing_tool_is_one_line_of_reason(monkeypatch, tmp_path, missing, call, reason):
+    which = hosts.shutil.which
+    monkeypatch.setattr(hosts.shutil, "which",
+                        lambda name, **kw: None if name.startswith(missing) else which(name, **kw))
+    with pytest.raises(HostUnavailableError) as caught:
+        call(tmp_path)
+    assert str(caught.value) == reason
+    assert list(tmp_path.iterdir()) == []  # nothing built, no prefix made

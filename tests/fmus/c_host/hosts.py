@@ -206,9 +206,8 @@ def wine_setup(idle_s: int = 30) -> WineSetup:
     HostUnavailableError
         wine is not on PATH, or ``wineboot`` fails.
     """
-    wine = shutil.which("wine64", path=BASE_ENV["PATH"]) or shutil.which(
-        "wine", path=BASE_ENV["PATH"])
-    server = shutil.which("wineserver", path=BASE_ENV["PATH"])
+    wine = shutil.which("wine64") or shutil.which("wine")
+    server = shutil.which("wineserver")
     if wine is None or server is None:
         raise HostUnavailableError("win64 C host: wine not found on PATH (Debian: apt-get install "
                               "wine64)")
