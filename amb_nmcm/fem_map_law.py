@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from amb_nmcm.errors import OperatingPointError
 from amb_nmcm.fem.force_table import FEMForceTable, read_force_table, require_same_bearing
+from amb_nmcm.fem_map_kernel import fem_map_outputs
 from amb_nmcm.force_interface import BearingEvaluation
 from amb_nmcm.operating_point import check_operating_point, check_operating_points
 from amb_nmcm.parameters import AMBParameters
@@ -72,6 +73,19 @@ class FEMMapForceLaw:
         self._flux = RectBivariateSpline(x, i, table.flux_density_t[:, :, 0], kx=3, ky=3, s=0)
         self._x_max = float(min(-x[0], x[-1]))
         self._i_max = float(min(-i[0], i[-1]))
+        self._kernel_arrays: tuple | None = None
+
+    def kernel_arrays(self) -> tuple:
+        """The arguments of :func:`amb_nmcm.fem_map_kernel.fem_map_outputs` after the
+        inputs and outputs: the splines' knots and coefficients (x in m, i in A), the
+        table's range (m, A), the bias current (A), the air gap (m) and a scratch array."""
+        tx, ty, force_c = self._force.tck
+        flux_tx, flux_ty, flux_c = self._flux.tck
+        if not (np.array_equal(tx, flux_tx) and np.array_equal(ty, flux_ty)):
+            raise ValueError("fem-map: the force and flux splines have different knots")
+        return (np.ascontiguousarray(tx), np.ascontiguousarray(ty),
+                np.ascontiguousarray(force_c), np.ascontiguousarray(flux_c), self._x_max,
+                self._i_max, float(self.parameters.bias_current_a), self._gap_m, np.zeros(15))
 
     def __repr__(self) -> str:
         return (f"FEMMapForceLaw(|x| <= {self._x_max:.4g} m, |i| <= {self._i_max:.4g} A, "
@@ -118,21 +132,18 @@ class FEMMapForceLaw:
     def outputs_into(self, values: NDArray[np.float64], inputs: NDArray[np.intp],
                      outputs: NDArray[np.intp], tangent_cache: NDArray[np.float64],
                      tolerance_m: float = 0.0, tolerance_a: float = 0.0) -> None:
-        """:meth:`state` and the affine law written into ``values[outputs]`` (a Python
-        path: four batched scipy spline calls, about 0.2 ms; the tangent is taken at every
-        call, so ``tangent_cache`` and the tolerances are not used)."""
-        x, y, ix, iy = check_operating_point(*(float(values[k]) for k in inputs), self._gap_m)
-        d, i = np.array([x, y]), np.array([ix, iy])
-        self._check_range(d, i)
-        f = self._force.ev(d, i)
-        k_d = self._force.ev(d, i, dx=1)
-        k_i = self._force.ev(d, i, dy=1)
-        flux = self._flux.ev(np.array([x, -x, y, -y]), np.array([ix, -ix, iy, -iy]))
-        coils = self._coil_currents(ix, iy)
-        row = (f[0], f[1], *coils, *flux, f[0] - k_d[0] * x - k_i[0] * ix,
-               f[1] - k_d[1] * y - k_i[1] * iy, k_d[0], k_d[1], k_i[0], k_i[1])
-        for k, value in zip(outputs, row, strict=True):
-            values[k] = value
+        """:meth:`state` and the affine law written into ``values[outputs]``, compiled
+        (:func:`amb_nmcm.fem_map_kernel.fem_map_outputs`, the splines' own B-spline sums;
+        the tangent is taken at every call, so ``tangent_cache`` and the tolerances are
+        not used). Raises :class:`~amb_nmcm.errors.OperatingPointError` outside the gap
+        or the table."""
+        if self._kernel_arrays is None:
+            self._kernel_arrays = self.kernel_arrays()
+        status = fem_map_outputs(values, inputs, outputs, *self._kernel_arrays)
+        if status != 0:  # the messages of the Python checks
+            x, y, ix, iy = check_operating_point(*(float(values[k]) for k in inputs),
+                                                 self._gap_m)
+            self._check_range(np.array([x, y]), np.array([ix, iy]))
 
     def tangent(self, x_m: float, y_m: float, i_x_a: float, i_y_a: float
                 ) -> tuple[float, float, float, float]:

@@ -19,7 +19,8 @@ from numpy.typing import NDArray
 from controller.pid import PIDCoefficients, PIDState
 from kernels.compiled_kernel import kernel
 
-__all__ = ["coefficient_vector", "pid_samples", "pid_sample", "state_matrix"]
+__all__ = ["coefficient_vector", "next_sample_law_into", "pid_samples", "pid_sample",
+           "state_matrix"]
 
 #: Layout of :func:`coefficient_vector`.
 _KP, _GI, _AD, _GD, _AS, _AA, _LIMIT = range(7)
@@ -35,6 +36,25 @@ def state_matrix(state: PIDState) -> NDArray[np.float64]:
     """``[I, D, e_prev, started]`` rows (shape (4, n_axes)) for :func:`pid_sample`."""
     started = np.full(state.integral_v.shape, 1.0 if state.started else 0.0)
     return np.vstack([state.integral_v, state.derivative_v, state.previous_error_v, started])
+
+
+@kernel
+def next_sample_law_into(values: NDArray[np.float64], k: int, dist: float,
+                         c: NDArray[np.float64], state: NDArray[np.float64],
+                         law_bias: NDArray[np.intp], law_gain: NDArray[np.intp]) -> None:
+    """:func:`controller.pid.next_sample_law` of axis ``k`` (started), the law of
+    ``x - d`` with the disturbance ``dist`` (m) held: ``values[law_bias[k]]`` (A) and
+    ``values[law_gain[k]]`` (A/m)."""
+    kp, gi, ad, gd, a_s, aa = c[_KP], c[_GI], c[_AD], c[_GD], c[_AS], c[_AA]
+    bias = state[2, k] * (gi - gd)
+    bias += state[0, k]
+    bias += ad * state[1, k]
+    bias *= aa
+    gain = -a_s * aa * (kp + gi + gd)
+    if dist != 0.0:  # the law of x - d, with d held
+        bias -= gain * dist
+    values[law_bias[k]] = bias
+    values[law_gain[k]] = gain
 
 
 @kernel
@@ -87,16 +107,8 @@ def pid_sample(values: NDArray[np.float64], inputs: NDArray[np.intp],
         out = min(max(out, -limit), limit)
         values[currents[k]] = out
         values[sampled[k]] = x
-        if law:  # controller.pid.next_sample_law, started
-            bias = state[2, k] * (gi - gd)
-            bias += state[0, k]
-            bias += ad * state[1, k]
-            bias *= aa
-            gain = -a_s * aa * (kp + gi + gd)
-            if dist != 0.0:  # the law of x - d, with d held
-                bias -= gain * dist
-            values[law_bias[k]] = bias
-            values[law_gain[k]] = gain
+        if law:
+            next_sample_law_into(values, k, dist, c, state, law_bias, law_gain)
         else:
             values[law_bias[k]] = out
             values[law_gain[k]] = 0.0

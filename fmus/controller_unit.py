@@ -25,7 +25,8 @@ import numpy as np
 
 from controller.parameters import PIDParameters
 from controller.pid import PIDCoefficients, PIDState, next_sample_law, pid_update
-from controller.pid_kernel import coefficient_vector, pid_sample, pid_samples, state_matrix
+from controller.pid_kernel import coefficient_vector, state_matrix
+from fmus.controller_unit_kernel import controller_unit_start, controller_unit_step
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
 
 __all__ = ["AXES", "ControllerUnit"]
@@ -95,7 +96,8 @@ class ControllerUnit(CoSimUnit):
         self._t0 = 0.0
         self._samples = 0
         self._compiled = True
-        self._counter = np.zeros(1, dtype=np.int64)
+        #: [samples taken, 1 if the law published is the next sample's] (compiled path)
+        self._counter = np.zeros(2, dtype=np.int64)
         self._c = np.zeros(7)
         self._matrix = state_matrix(self.state)
 
@@ -118,16 +120,26 @@ class ControllerUnit(CoSimUnit):
         self._t0 = float(start_time_s)
         self._samples = 0
         self._one_sample_per_step = True  # until the first step tells h
+        if self._compiled:
+            controller_unit_start(*self.start_arguments())
+            self._samples = int(self._counter[0])
+            return
         self.real[self._vr_limit] = self.coefficients.current_limit_a
         self._sample()
 
+    def start_arguments(self) -> tuple:
+        """The arguments of :func:`fmus.controller_unit_kernel.controller_unit_start`."""
+        return (self.real, self._in, self._dist, self._out, self._out_sampled, self._out_bias,
+                self._out_gain, self._c, self._matrix, self._counter, int(self._vr_limit))
+
+    def step_arguments(self, time_s: float, step_s: float) -> tuple:
+        """The arguments of :func:`fmus.controller_unit_kernel.controller_unit_step`."""
+        assert self.coefficients is not None
+        return (self.real, self._in, self._dist, self._out, self._out_sampled, self._out_bias,
+                self._out_gain, self._c, self._matrix, self._counter, self._t0,
+                self.coefficients.sample_time_s, float(time_s), float(step_s))
+
     def _sample(self) -> None:
-        if self._compiled:
-            pid_sample(self.real, self._in, self._dist, self._out, self._out_sampled,
-                       self._out_bias, self._out_gain, self._c, self._matrix,
-                       self._one_sample_per_step)
-            self._samples += 1
-            return
         assert self.coefficients is not None  # the reference path
         np.take(self.real, self._in, out=self._x)
         np.take(self.real, self._dist, out=self._d)
@@ -140,11 +152,10 @@ class ControllerUnit(CoSimUnit):
         self._publish_law()
 
     def _publish_law(self) -> None:
-        """The next sample's affine law, or the held current if no sample is due next step."""
+        """The next sample's affine law, or the held current if no sample is due next step
+        (the reference path; the compiled one: :mod:`fmus.controller_unit_kernel`)."""
         if self._one_sample_per_step:
-            m = self._matrix
-            state = PIDState(m[0], m[1], m[2], bool(m[3, 0])) if self._compiled else self.state
-            next_sample_law(self.coefficients, state, self._bias, self._gain)
+            next_sample_law(self.coefficients, self.state, self._bias, self._gain)
             np.take(self.real, self._dist, out=self._d)
             # the law of x - d (d held), as the kernel: bias - gain d where d != 0
             np.subtract(self._bias, self._gain * self._d, out=self._bias, where=self._d != 0.0)
@@ -161,15 +172,10 @@ class ControllerUnit(CoSimUnit):
         ts = self.coefficients.sample_time_s
         if self._compiled:
             self._counter[0] = self._samples
-            one = pid_samples(self.real, self._in, self._dist, self._out, self._out_sampled,
-                              self._out_bias, self._out_gain, self._c, self._matrix,
-                              self._counter, self._t0, ts, time_s, step_s)
-            taken = int(self._counter[0]) != self._samples
+            self._counter[1] = 1 if self._one_sample_per_step else 0
+            controller_unit_step(*self.step_arguments(time_s, step_s))
             self._samples = int(self._counter[0])
-            if one != self._one_sample_per_step:
-                self._one_sample_per_step = one
-                if not taken:
-                    self._publish_law()
+            self._one_sample_per_step = bool(self._counter[1])
             return
         one = math.isclose(step_s, ts, rel_tol=1e-9)
         if one != self._one_sample_per_step:

@@ -30,7 +30,7 @@ from fmus.interface_coupling import InterfaceCoupling, coupling_ports
 from fmus.model_data.records import reference_model_file
 from fmus.model_data.rotor_section import load_rotor
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
-from fmus.rotor_unit_kernel import NON_FINITE_SPEED, rotor_unit_step
+from fmus.rotor_unit_kernel import OK, STATUS_TEXT, rotor_unit_start, rotor_unit_step
 from rotor_fe.assembly import RotorSystem, assemble
 from rotor_fe.newmark import DEFAULT_BETA, DEFAULT_GAMMA
 from rotor_fe.parameters import RotorModel, Unbalance
@@ -206,6 +206,25 @@ class DualRotorUnit(CoSimUnit):
         )
         if self._compiled:
             self._kernel_args = self._prepare_kernel()
+            self._start_args = self._prepare_start(step_s)
+            status = rotor_unit_start(*self._start_args)
+            if status != OK:
+                raise UnitParameterError(f"DualRotor: {STATUS_TEXT[status]}")
+
+    def _prepare_start(self, step_s: float) -> tuple:
+        """The argument tuple of :func:`fmus.rotor_unit_kernel.rotor_unit_start` (the
+        compiled path's start: the state the stepper was built with, from the kernel)."""
+        assert self.stepper is not None and self.system is not None
+        a = self.stepper.kernel_arrays()
+        real = self.real
+        vr = self.value_reference
+        return (real, self._kernel_args[1], self._jacobian, self.coupling._force_idx[1].copy(),
+                self.coupling.nominal_stiffness_n_m, np.ascontiguousarray(self.system.K),
+                a["amb_dofs"], a["x"], a["mats"], a["index"], a["op_state"], a["held"], a["f"],
+                a["work"], a["inner"], a["outer"], *a["unbalances"], self._counters,
+                float(step_s), self._substeps, float(real[vr("newmark_gamma")]),
+                float(real[vr("newmark_beta")]), float(real[vr("speed_tolerance")]),
+                np.zeros(1))
 
     def _prepare_kernel(self) -> tuple:
         """The argument tuple of :func:`fmus.rotor_unit_kernel.rotor_unit_step` (all
@@ -266,7 +285,7 @@ class DualRotorUnit(CoSimUnit):
     def _step_compiled(self) -> None:
         """:meth:`do_step` through :func:`fmus.rotor_unit_kernel.rotor_unit_step`."""
         status = rotor_unit_step(*self._kernel_args)
-        if status == NON_FINITE_SPEED:
+        if status != OK:
             raise ValueError(f"speeds must be finite, got omega_inner="
                              f"{float(self.real[self._vr_wi])!r}, omega_outer="
                              f"{float(self.real[self._vr_wo])!r}")

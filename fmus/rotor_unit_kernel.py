@@ -18,11 +18,76 @@ from numpy.typing import NDArray
 
 from fmus.interface_coupling import affine_forces, predicted_currents
 from kernels.compiled_kernel import kernel
-from rotor_fe.step_kernel import advance_step
+from rotor_fe.newmark_lu import FACTORISATIONS, TOLERANCE, factor_operator, rest_with_force
+from rotor_fe.step_kernel import advance_step, unbalance_force
 
-__all__ = ["NON_FINITE_SPEED", "OK", "rotor_unit_step"]
+__all__ = ["BAD_START", "NON_FINITE_SPEED", "OK", "STATUS_TEXT", "rotor_unit_start",
+           "rotor_unit_step"]
 
-OK, NON_FINITE_SPEED = 0, 1
+OK, NON_FINITE_SPEED, BAD_START = 0, 1, 2
+#: What a status other than OK means (the unit's error message).
+STATUS_TEXT = {NON_FINITE_SPEED: "speeds must be finite",
+               BAD_START: "the start speeds, the implicit AMB stiffness or the Newmark "
+                          "parameters are not finite (or gamma, beta, h <= 0)"}
+_MATS_K = 4
+
+
+@kernel
+def rotor_unit_start(values: NDArray[np.float64], scalars_vr: NDArray[np.intp],
+                     jacobian: bool, stiffness_vr: NDArray[np.intp],
+                     nominal: NDArray[np.float64], k_structure: NDArray[np.float64],
+                     amb_dofs: NDArray[np.intp], x: NDArray[np.float64],
+                     mats: NDArray[np.float64], index: NDArray[np.intp],
+                     op_state: NDArray[np.float64], held: NDArray[np.float64],
+                     f: NDArray[np.float64], work: NDArray[np.float64],
+                     inner: NDArray[np.float64], outer: NDArray[np.float64],
+                     unb_dx: NDArray[np.intp], unb_dy: NDArray[np.intp],
+                     unb_me: NDArray[np.float64], unb_outer: NDArray[np.bool_],
+                     unb_phase: NDArray[np.float64], counters: NDArray[np.int64],
+                     macro_step_s: float, substeps: int, gamma: float, beta: float,
+                     speed_tolerance: float, step_out: NDArray[np.float64]) -> int:
+    """The rotor's start at its first communication step, in place: what
+    :class:`~rotor_fe.transient.DualRotorStepper` sets up for the compiled path.
+
+    The Newmark step ``h = macro_step_s / substeps`` (s) into ``step_out[0]`` and
+    ``op_state``; with the interface-Jacobian coupling (``jacobian``) the AMBs' present
+    displacement stiffness ``values[stiffness_vr]`` (N/m) into ``nominal``, subtracted
+    from the diagonal of the structure's stiffness ``k_structure`` at ``amb_dofs``;
+    the operator factorised at the start speeds ``values[scalars_vr[0:2]]`` (rad/s);
+    the rotors at angle 0 with their start speeds; the centred rotor at rest with the
+    consistent acceleration ``a0 = M^-1 f0`` of the unbalance force f0 (N); no force
+    held. Returns :data:`OK` or :data:`BAD_START`.
+    """
+    wi, wo = values[scalars_vr[0]], values[scalars_vr[1]]
+    h = macro_step_s / substeps
+    if not (math.isfinite(wi) and math.isfinite(wo) and h > 0.0 and gamma > 0.0
+            and beta > 0.0 and math.isfinite(h) and speed_tolerance >= 0.0):
+        return BAD_START
+    step_out[0] = h
+    n = k_structure.shape[0]
+    K = mats[_MATS_K]
+    for i in range(n):
+        for j in range(n):
+            K[i, j] = k_structure[i, j]
+    for k in range(amb_dofs.size):
+        nominal[k] = values[stiffness_vr[k]] if jacobian else 0.0
+        if not math.isfinite(nominal[k]):
+            return BAD_START
+        if jacobian:
+            K[amb_dofs[k], amb_dofs[k]] -= nominal[k]
+    op_state[0], op_state[1], op_state[2] = h, gamma, beta
+    op_state[TOLERANCE] = speed_tolerance
+    op_state[FACTORISATIONS] = 0.0
+    factor_operator(mats, index, op_state, wi, wo)
+    inner[0], inner[1], inner[2], inner[3], inner[4] = 0.0, wi, 0.0, 0.0, 0.0
+    outer[0], outer[1], outer[2], outer[3], outer[4] = 0.0, wo, 0.0, 0.0, 0.0
+    unbalance_force(f, 0.0, 0.0, wi, wo, 0.0, 0.0, unb_dx, unb_dy, unb_me, unb_outer,
+                    unb_phase)
+    rest_with_force(x, f, mats)
+    held[:] = 0.0
+    work[:] = 0.0
+    counters[0] = 0
+    return OK
 
 
 @kernel

@@ -43,7 +43,7 @@ from kernels.compiled_kernel import kernel
 
 __all__ = ["BUILT_INNER", "BUILT_OUTER", "FACTORISATIONS", "TOLERANCE", "factor_operator",
            "held_force_change", "index_size", "newmark_lu_step", "operator_arrays",
-           "update_operator"]
+           "rest_with_force", "update_operator"]
 
 _M, _C, _GI, _GO, _K, _D, _LU, _MINV = range(8)
 _H, _GAMMA, _BETA = 0, 1, 2
@@ -152,6 +152,22 @@ def update_operator(mats: NDArray[np.float64], index: NDArray[np.intp],
     tol = state[TOLERANCE]
     if abs(wi - state[BUILT_INNER]) > tol or abs(wo - state[BUILT_OUTER]) > tol:
         factor_operator(mats, index, state, wi, wo)
+
+
+@kernel
+def rest_with_force(x: NDArray[np.float64], f: NDArray[np.float64],
+                    mats: NDArray[np.float64]) -> None:
+    """The state at rest under the force f (N...), in place: ``x = [0, 0, a0]`` with the
+    consistent acceleration ``a0 = M^-1 f`` (m/s^2...; ``mats[7]`` is M^-1)."""
+    n = f.size
+    minv = mats[_MINV]
+    for i in range(n):
+        a0 = 0.0
+        for j in range(n):
+            a0 += minv[i, j] * f[j]
+        x[i] = 0.0
+        x[n + i] = 0.0
+        x[2 * n + i] = a0
 
 
 @kernel

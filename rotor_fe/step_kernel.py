@@ -19,7 +19,8 @@ from numpy.typing import NDArray
 from kernels.compiled_kernel import kernel
 from rotor_fe.newmark_lu import held_force_change, newmark_lu_step, update_operator
 
-__all__ = ["ANGLE_STATE_SIZE", "advance_step", "angle_state", "rotor_angle_advance"]
+__all__ = ["ANGLE_STATE_SIZE", "advance_step", "angle_state", "rotor_angle_advance",
+           "unbalance_force"]
 
 _TWO_PI = 2.0 * math.pi
 #: Per rotor: anchor angle (rad), speed (rad/s), angular acceleration (rad/s^2),
@@ -56,6 +57,27 @@ def rotor_angle_advance(a: NDArray[np.float64], step: int, omega: float, h: floa
 
 
 @kernel
+def unbalance_force(f: NDArray[np.float64], phi_i: float, phi_o: float, wi: float, wo: float,
+                    alpha_i: float, alpha_o: float, unb_dx: NDArray[np.intp],
+                    unb_dy: NDArray[np.intp], unb_me: NDArray[np.float64],
+                    unb_outer: NDArray[np.bool_], unb_phase: NDArray[np.float64]) -> None:
+    """The unbalance force (N) into ``f`` (zeroed first), as
+    :meth:`rotor_fe.assembly.RotorSystem.unbalance_force`: per unbalance of m e (kg m)
+    at phase p on a rotor at angle phi (rad), speed w (rad/s) and angular acceleration
+    alpha (rad/s^2), ``f_x = m e (w^2 cos(phi + p) + alpha sin(phi + p))`` and
+    ``f_y = m e (w^2 sin(phi + p) - alpha cos(phi + p))``."""
+    f[:] = 0.0
+    for k in range(unb_me.size):
+        if unb_outer[k]:
+            phi, w, a = phi_o + unb_phase[k], wo, alpha_o
+        else:
+            phi, w, a = phi_i + unb_phase[k], wi, alpha_i
+        c, s = math.cos(phi), math.sin(phi)
+        f[unb_dx[k]] += unb_me[k] * (w * w * c + a * s)
+        f[unb_dy[k]] += unb_me[k] * (w * w * s - a * c)
+
+
+@kernel
 def advance_step(x: NDArray[np.float64], mats: NDArray[np.float64], index: NDArray[np.intp],
                  op_state: NDArray[np.float64], f: NDArray[np.float64],
                  work: NDArray[np.float64], held: NDArray[np.float64], step: int, h: float,
@@ -88,15 +110,8 @@ def advance_step(x: NDArray[np.float64], mats: NDArray[np.float64], index: NDArr
     held_force_change(x, held, mats)
     phi_i = rotor_angle_advance(inner, step, wi, h)
     phi_o = rotor_angle_advance(outer, step, wo, h)
-    f[:] = 0.0
-    for k in range(unb_me.size):
-        if unb_outer[k]:
-            phi, w, a = phi_o + unb_phase[k], wo, outer[_ALPHA]
-        else:
-            phi, w, a = phi_i + unb_phase[k], wi, inner[_ALPHA]
-        c, s = math.cos(phi), math.sin(phi)
-        f[unb_dx[k]] += unb_me[k] * (w * w * c + a * s)
-        f[unb_dy[k]] += unb_me[k] * (w * w * s - a * c)
+    unbalance_force(f, phi_i, phi_o, wi, wo, inner[_ALPHA], outer[_ALPHA], unb_dx, unb_dy,
+                    unb_me, unb_outer, unb_phase)
     for i in range(f.size):  # the unbalance at the step's end and the held forces
         f[i] += g[i]
     newmark_lu_step(x, f, work, mats, index, op_state)

@@ -43,7 +43,13 @@ from numpy.typing import NDArray
 
 from rotor_fe.assembly import RotorSystem
 from rotor_fe.newmark import DEFAULT_BETA, DEFAULT_GAMMA, NewmarkIntegrator
-from rotor_fe.newmark_lu import BUILT_INNER, BUILT_OUTER, FACTORISATIONS, operator_arrays
+from rotor_fe.newmark_lu import (
+    BUILT_INNER,
+    BUILT_OUTER,
+    FACTORISATIONS,
+    operator_arrays,
+    rest_with_force,
+)
 from rotor_fe.step_kernel import advance_step, angle_state
 
 __all__ = ["DualRotorStepper", "RotorAngle"]
@@ -211,6 +217,9 @@ class DualRotorStepper:
                 system.M, system.C, system.G_inner, system.G_outer, K, step_s, gamma, beta,
                 *self._built_speeds, self.speed_tolerance_rad_s)
             self._work = np.zeros(3 * n)
+            # the compiled start's consistent acceleration (fmus.rotor_unit_kernel)
+            rest_with_force(self.integrator._x, np.ascontiguousarray(f0, float),
+                            self._operator[0])
 
     @property
     def angles_rad(self) -> tuple[float, float]:

@@ -138,7 +138,10 @@ def test_amb_unit_is_the_force_law(reference_model, model):
         unit.set(name, value)
     unit.do_step(0.0, H)
     fx, fy = law.forces(2e-4, -1e-4, 0.5, -1.2)
-    assert unit.get("fx") == fx and unit.get("fy") == fy
+    if model == "fem-map":  # the compiled B-spline sums against FITPACK's: round-off
+        assert_allclose([unit.get("fx"), unit.get("fy")], [fx, fy], rtol=1e-13)
+    else:
+        assert unit.get("fx") == fx and unit.get("fy") == fy
     ev = law.evaluate(2e-4, -1e-4, 0.5, -1.2)
     assert_allclose([unit.get(f"i_coil_{p}") for p in ("xp", "xn", "yp", "yn")],
                     ev.coil_currents_a, rtol=1e-12)
