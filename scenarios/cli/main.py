@@ -61,8 +61,9 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="co-simulate a scenario")
     run.add_argument("scenario", nargs="?", type=Path,
                      help="scenario TOML (default: scenarios/fig10_loaded.toml)")
-    run.add_argument("--backend", choices=("fmu", "native"),
-                     help="FMUs through fmpy (default) or the same units in process")
+    run.add_argument("--backend", choices=("fmu", "standalone", "native"),
+                     help="the pythonfmu FMUs through fmpy (default), the standalone "
+                     "compiled FMUs through fmpy, or the same units in process")
     run.add_argument("--out", type=Path, help="output folder (default out/<scenario name>)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--realtime", action="store_true",

@@ -208,8 +208,9 @@ class SimulationSettings:
         Touchdown when a journal's radial displacement exceeds this fraction of g0.
     saturation_hold_s : float
         A control current at its limit for longer than this (s) is a saturation.
-    backend : {"fmu", "native"}
-        Default backend (the command line may override it).
+    backend : {"fmu", "standalone", "native"}
+        Default backend (the command line may override it): the pythonfmu FMUs, the
+        standalone compiled FMUs, or the units in process.
     """
 
     step_s: float = 2.5e-5
@@ -222,7 +223,7 @@ class SimulationSettings:
     newmark_beta: float = 0.25
     touchdown_clearance_ratio: float = 0.5
     saturation_hold_s: float = 0.02
-    backend: Literal["fmu", "native"] = "fmu"
+    backend: Literal["fmu", "standalone", "native"] = "fmu"
 
     def __post_init__(self) -> None:
         _positive(self, "step_s", "stop_time_s", "output_interval_s", "newmark_gamma",

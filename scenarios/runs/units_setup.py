@@ -239,6 +239,10 @@ def build_needed_fmus(system: SystemDescription, backend: str,
     external = [Path(s.fmu).parent for s in system.units.values() if s.fmu_file]
     if backend == "fmu" or folder in external:
         build_fmus(fmu_dir)
+    if backend == "standalone":
+        from fmus.standalone.build import build_standalone_fmus
+
+        build_standalone_fmus()
 
 
 def check_fmu_files(system: SystemDescription, scenario: Scenario) -> None:
@@ -396,11 +400,13 @@ def open_units(system: SystemDescription, scenario: Scenario, model: MSDSModel, 
     ----------
     system : SystemDescription
         With the scenario's unit replacements applied.
-    backend : {"fmu", "native"}
-        ``native`` runs built-in units in process; a replaced (external) FMU always
-        runs as an FMU, a unit over UDP always over UDP.
+    backend : {"fmu", "standalone", "native"}
+        ``fmu``: the built-in units as the pythonfmu FMUs; ``standalone``: as the
+        standalone compiled FMUs (:mod:`fmus.standalone`); ``native``: in process. A
+        replaced (external) FMU always runs as an FMU, a unit over UDP always over UDP.
     fmu_dir : Path, optional
-        Where the built-in FMUs are built (default ``build/fmus``).
+        Where the built-in FMUs are built (default ``build/fmus``, standalone:
+        ``build/fmus-standalone``).
     """
     handles: dict[str, UnitHandle] = {}
     paths: dict[str, Path] | None = None
@@ -414,7 +420,11 @@ def open_units(system: SystemDescription, scenario: Scenario, model: MSDSModel, 
                 handle = NativeHandle(name, _NATIVE[spec.fmu]())
             else:
                 if spec.builtin:
-                    if paths is None:
+                    if paths is None and backend == "standalone":
+                        from fmus.standalone.build import build_standalone_fmus
+
+                        paths = build_standalone_fmus(fmu_dir)
+                    elif paths is None:
                         from fmus.build import build_fmus
 
                         paths = build_fmus(fmu_dir)

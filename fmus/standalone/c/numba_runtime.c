@@ -49,6 +49,9 @@ void *msds_rt_PyExc_SystemError = g_object;
 void *msds_rt_PyExc_TypeError = g_object;
 void *msds_rt_PyExc_IndexError = g_object;
 void *msds_rt_PyExc_AssertionError = g_object;
+void *msds_rt_PyExc_StopIteration = g_object;
+void *msds_rt_PyExc_OverflowError = g_object;
+void *msds_rt_PyExc_KeyError = g_object;
 
 int msds_rt_numba_gil_ensure(void *state) { (void)state; return 0; }
 void msds_rt_numba_gil_release(void *state) { (void)state; }
@@ -61,6 +64,10 @@ void msds_rt_PyErr_Clear(void) {}
 void msds_rt_PyErr_SetString(void *type, const char *message) {
     (void)type;
     record("the kernel raised an error", message);
+}
+void msds_rt_PyErr_SetNone(void *type) {
+    (void)type;
+    record("the kernel raised an exception", NULL);
 }
 void msds_rt_PyErr_WriteUnraisable(void *object) {
     (void)object;

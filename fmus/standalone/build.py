@@ -1,0 +1,226 @@
+"""Build the standalone FMUs: ``build/fmus-standalone/{DualRotor,AMB,Controller}.fmu``.
+
+Each FMU holds, for linux64 (gcc) and win64 (mingw-w64's gcc), one shared library: the
+FMI layer ``c/fmi2_standalone.c`` with its model-data reader and numba's runtime
+stand-ins, linked with the unit's entry kernels compiled to object code by
+:mod:`.kernel_objects` (a fresh process per FMU, numba for the generic x86-64 CPU). The
+model data (:mod:`.unit_plans`, :mod:`.model_data`) is ``resources/model_data.bin``; the
+``modelDescription.xml`` is the pythonfmu FMU's (the same variables, value references,
+units and start values) with ``needsExecutionTool="false"``. Nothing at run time needs
+Python, numpy or a file outside the FMU.
+
+A platform whose compiler is missing is left out with a warning (``platforms`` lists what
+was built); a build is reused while the digest of everything that made it (the project's
+sources, the C layer, numba's, llvmlite's and the compilers' versions) is unchanged.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree
+
+from fmus.gcc import fmi2_headers
+from fmus.standalone.model_data import write_model_data
+from fmus.standalone.unit_plans import UNITS, configurations, variables
+
+__all__ = ["COMPILERS", "StandaloneBuildError", "build_standalone_fmus", "default_dest",
+           "standalone_paths"]
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+_C_DIR = Path(__file__).resolve().parent / "c"
+_C_SOURCES = ("fmi2_standalone.c", "model_data.c", "numba_runtime.c")
+#: FMI platform -> C compiler, library suffix.
+COMPILERS = {"linux64": ("gcc", ".so"), "win64": ("x86_64-w64-mingw32-gcc", ".dll")}
+_FLAGS = ("-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", "-shared",
+          "-fvisibility=hidden", "-static-libgcc")
+_MANIFEST = "manifest.json"
+_PACKAGES = ("kernels", "rotor_fe", "amb_nmcm", "controller", "fmus")
+
+
+class StandaloneBuildError(RuntimeError):
+    """The standalone FMUs cannot be built here (no numba, no compiler, a failing step)."""
+
+
+def default_dest() -> Path:
+    """``build/fmus-standalone`` under the project root."""
+    return REPO_ROOT / "build" / "fmus-standalone"
+
+
+def standalone_paths(dest: Path | None = None) -> dict[str, Path]:
+    """Model identifier -> the FMU's path in ``dest``."""
+    dest = default_dest() if dest is None else Path(dest)
+    return {name: dest / f"{name}.fmu" for name in UNITS}
+
+
+def _compiler_version(compiler: str) -> str:
+    path = shutil.which(compiler)
+    if path is None:
+        return "missing"
+    done = subprocess.run([path, "--version"], capture_output=True, text=True, check=False)
+    return done.stdout.splitlines()[0] if done.stdout else "unknown"
+
+
+def _digest() -> str:
+    """SHA-256 of what the FMUs are made of (sources, model files, tool versions)."""
+    import llvmlite
+    import numba
+
+    h = hashlib.sha256()
+    for package in _PACKAGES:
+        for path in sorted((REPO_ROOT / package).rglob("*")):
+            if path.is_file() and "__pycache__" not in path.parts and path.suffix in (
+                    ".py", ".toml", ".json", ".c", ".h"):
+                h.update(path.relative_to(REPO_ROOT).as_posix().encode() + b"\0")
+                h.update(path.read_bytes())
+    for version in (numba.__version__, llvmlite.__version__, sys.version,
+                    *(_compiler_version(c) for c, _ in COMPILERS.values())):
+        h.update(version.encode() + b"\0")
+    return h.hexdigest()
+
+
+def _model_description(name: str, guid: str) -> bytes:
+    """The pythonfmu FMU's model description, made the standalone FMU's."""
+    from fmus import slave
+
+    unit_class, _ = UNITS[name]
+    scripts = {"DualRotor": "fmu_dual_rotor", "AMB": "fmu_amb", "Controller": "fmu_controller"}
+    text = _script_model_text(REPO_ROOT / "fmus" / f"{scripts[name]}.py")
+    cls = type(name, (slave.UnitSlave,), {"unit_class": unit_class, "model_text": text,
+                                          "__module__": __name__})
+    root = cls(instance_name=name, resources=None).to_xml()
+    root.set("guid", guid)
+    root.set("generationTool", "msds build --standalone (numba kernels, C FMI layer)")
+    root.set("description", text.split(" Runs Python code")[0] + " Standalone compiled "
+             "binaries for linux64 and win64: needs no Python, numpy or any file outside the "
+             "FMU; parameters that change the model data are fixed at build time (one "
+             "logged line names one that is changed).")
+    cs = root.find("CoSimulation")
+    assert cs is not None
+    cs.set("needsExecutionTool", "false")
+    cs.set("canBeInstantiatedOnlyOncePerProcess", "false")
+    cs.set("canNotUseMemoryManagementFunctions", "true")
+    ElementTree.indent(root)
+    return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _script_model_text(script: Path) -> str:
+    """The ``model_text`` of an FMU script (parsed, not imported: it runs at FMU start)."""
+    import ast
+
+    for node in ast.walk(ast.parse(script.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Assign) and any(
+                isinstance(t, ast.Name) and t.id == "model_text" for t in node.targets):
+            return str(ast.literal_eval(node.value))
+    raise StandaloneBuildError(f"{script}: no model_text")
+
+
+def _kernel_objects(plan: list[dict[str, object]], work: Path) -> dict[str, object]:
+    """Compile the entries in a fresh process (numba configured for the generic CPU)."""
+    plan_path = work / "plan.json"
+    plan_path.write_text(json.dumps(plan), encoding="utf-8")
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO_ROOT), env.get("PYTHONPATH", "")])
+    done = subprocess.run([sys.executable, "-m", "fmus.standalone.kernel_objects",
+                           str(plan_path), str(work)], capture_output=True, text=True,
+                          env=env, check=False, cwd=REPO_ROOT)
+    if done.returncode != 0:
+        tail = (done.stderr or done.stdout).strip().splitlines()[-5:]
+        raise StandaloneBuildError("compiling the entry kernels failed: " + " | ".join(tail))
+    return json.loads((work / "kernels.json").read_text(encoding="utf-8"))
+
+
+def _kernel_table(plan: list[dict[str, object]], path: Path) -> None:
+    lines = ['#include "numba_runtime.h"']
+    lines += [f"int64_t {e['symbol']}(void **args, const int64_t *dims);" for e in plan]
+    lines.append("const msds_entry_fn msds_entries[] = {"
+                 + ", ".join(str(e["symbol"]) for e in plan) + "};")
+    lines.append(f"const uint32_t msds_entry_count = {len(plan)};")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def _link(platform: str, name: str, work: Path, objects: dict[str, object]) -> Path | None:
+    compiler, suffix = COMPILERS[platform]
+    path = shutil.which(compiler)
+    if path is None:
+        import warnings
+
+        warnings.warn(f"standalone {name}.fmu: no {platform} binary ({compiler} not found)",
+                      stacklevel=3)
+        return None
+    out = work / platform / f"{name}{suffix}"
+    out.parent.mkdir(exist_ok=True)
+    command = [path, *_FLAGS, f"-I{fmi2_headers()}", f"-I{_C_DIR}", "-o", str(out),
+               *(str(_C_DIR / s) for s in _C_SOURCES), str(work / "kernel_table.c"),
+               str(work / objects["objects"][platform]), "-lm"]
+    if platform == "linux64":
+        command[1:1] = ["-fPIC"]
+        command += ["-Wl,--no-undefined", "-Wl,-z,defs"]
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise StandaloneBuildError(f"linking the {platform} binary of {name} failed: "
+                                   + done.stderr.strip()[-2000:])
+    return out
+
+
+def _build_one(name: str, dest: Path, digest: str) -> tuple[Path, list[str]]:
+    configs, table = configurations(name)
+    unit_class, _ = UNITS[name]
+    guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"msds-standalone/{name}/{digest}"))
+    with tempfile.TemporaryDirectory(prefix=f"msds_standalone_{name}_") as tmp:
+        work = Path(tmp)
+        objects = _kernel_objects(table.entries, work)
+        _kernel_table(table.entries, work / "kernel_table.c")
+        data = work / "model_data.bin"
+        write_model_data(data, guid, name, variables(unit_class), configs)
+        binaries = {p: _link(p, name, work, objects) for p in COMPILERS}
+        built = [p for p, b in binaries.items() if b is not None]
+        if not built:
+            raise StandaloneBuildError(f"{name}: no C compiler found for any platform")
+        partial = dest / f".{name}.{os.getpid()}.{uuid.uuid4().hex}.part"
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+            fmu.writestr("modelDescription.xml", _model_description(name, guid))
+            for platform, binary in binaries.items():
+                if binary is not None:
+                    fmu.write(binary, f"binaries/{platform}/{binary.name}")
+            fmu.write(data, "resources/model_data.bin")
+            fmu.writestr("documentation/kernels.json", json.dumps(objects, indent=1))
+        target = dest / f"{name}.fmu"
+        os.replace(partial, target)
+    return target, built
+
+
+def build_standalone_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]:
+    """Build (or reuse) the three standalone FMUs in ``dest``; their paths by name.
+
+    Raises
+    ------
+    StandaloneBuildError
+        If a step fails (with the compiler's or numba's last lines).
+    """
+    dest = default_dest() if dest is None else Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    digest = _digest()
+    paths = standalone_paths(dest)
+    manifest_path = dest / _MANIFEST
+    if not force and manifest_path.is_file() and all(p.is_file() for p in paths.values()):
+        try:
+            if json.loads(manifest_path.read_text(encoding="utf-8")).get("digest") == digest:
+                return paths
+        except (OSError, ValueError):
+            pass
+    platforms = {}
+    for name in UNITS:
+        _, built = _build_one(name, dest, digest)
+        platforms[name] = built
+    manifest = {"digest": digest, "platforms": platforms}
+    manifest_path.write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
+    return paths
