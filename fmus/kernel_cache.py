@@ -38,7 +38,8 @@ VARIANTS: dict[str, tuple[dict[str, object], ...]] = {
     "DualRotor": ({"amb_coupling": "jacobian", "omega_inner": 200.0, "omega_outer": 240.0,
                    "load_force": 10.0, "i_limit": 3.0, "x_sampled_x_amb1": 1e-6},
                   {"amb_coupling": "force", "omega_inner": 200.0, "omega_outer": 240.0}),
-    "AMB": ({"model": "nmcm", "x": 1e-5, "i_x": 0.5}, {"model": "linear", "x": 1e-5}),
+    "AMB": ({"model": "nmcm", "x": 1e-5, "i_x": 0.5}, {"model": "linear", "x": 1e-5},
+            {"model": "fem-map", "x": 1e-5, "i_x": 0.5}),
     "Controller": ({"x_amb1": 1e-5},),
 }
 

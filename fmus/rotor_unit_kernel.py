@@ -18,17 +18,25 @@ from numpy.typing import NDArray
 
 from fmus.interface_coupling import affine_forces, predicted_currents
 from kernels.compiled_kernel import kernel
-from rotor_fe.newmark_lu import FACTORISATIONS, TOLERANCE, factor_operator, rest_with_force
+from rotor_fe.newmark_lu import (
+    FACTORISATIONS,
+    TOLERANCE,
+    factor_operator,
+    newmark_parameters_valid,
+    rest_with_force,
+)
 from rotor_fe.step_kernel import advance_step, unbalance_force
 
-__all__ = ["BAD_START", "NON_FINITE_SPEED", "OK", "STATUS_TEXT", "rotor_unit_start",
+__all__ = ["BAD_NEWMARK", "BAD_START", "NON_FINITE_SPEED", "OK", "STATUS_TEXT", "rotor_unit_start",
            "rotor_unit_step"]
 
-OK, NON_FINITE_SPEED, BAD_START = 0, 1, 2
+OK, NON_FINITE_SPEED, BAD_START, BAD_NEWMARK = 0, 1, 2, 3
 #: What a status other than OK means (the unit's error message).
 STATUS_TEXT = {NON_FINITE_SPEED: "speeds must be finite",
-               BAD_START: "the start speeds, the implicit AMB stiffness or the Newmark "
-                          "parameters are not finite (or gamma, beta, h <= 0)"}
+               BAD_START: "the start speeds and the implicit AMB stiffness must be finite, "
+                          "speed_tolerance >= 0",
+               BAD_NEWMARK: "parameters newmark_gamma, newmark_beta: gamma must be >= 0.5 and "
+                            "beta >= (gamma + 1/2)^2 / 4, h > 0"}
 _MATS_K = 4
 
 
@@ -56,12 +64,13 @@ def rotor_unit_start(values: NDArray[np.float64], scalars_vr: NDArray[np.intp],
     the operator factorised at the start speeds ``values[scalars_vr[0:2]]`` (rad/s);
     the rotors at angle 0 with their start speeds; the centred rotor at rest with the
     consistent acceleration ``a0 = M^-1 f0`` of the unbalance force f0 (N); no force
-    held. Returns :data:`OK` or :data:`BAD_START`.
+    held. Returns :data:`OK`, :data:`BAD_NEWMARK` or :data:`BAD_START`.
     """
     wi, wo = values[scalars_vr[0]], values[scalars_vr[1]]
     h = macro_step_s / substeps
-    if not (math.isfinite(wi) and math.isfinite(wo) and h > 0.0 and gamma > 0.0
-            and beta > 0.0 and math.isfinite(h) and speed_tolerance >= 0.0):
+    if not newmark_parameters_valid(h, gamma, beta):
+        return BAD_NEWMARK
+    if not (math.isfinite(wi) and math.isfinite(wo) and speed_tolerance >= 0.0):
         return BAD_START
     step_out[0] = h
     n = k_structure.shape[0]

@@ -60,6 +60,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rotor_fe.newmark_lu import newmark_parameters_valid
+
 __all__ = ["DEFAULT_BETA", "DEFAULT_GAMMA", "NewmarkIntegrator", "initial_acceleration"]
 
 #: Average acceleration: no numerical damping (module docstring).
@@ -118,7 +120,7 @@ class NewmarkIntegrator:
             raise ValueError(f"step_s must be a finite number > 0, got {step_s!r}")
         if not math.isfinite(gamma) or gamma < 0.5:
             raise ValueError(f"gamma must be >= 0.5, got {gamma!r}")
-        if not math.isfinite(beta) or beta < (gamma + 0.5) ** 2 / 4.0 - 1e-15:
+        if not newmark_parameters_valid.py_func(step_s, gamma, beta):  # the compiled rule
             raise ValueError(
                 f"beta must be >= (gamma + 1/2)^2 / 4 = {(gamma + 0.5) ** 2 / 4.0!r}, got {beta!r}"
             )

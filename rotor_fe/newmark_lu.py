@@ -36,14 +36,16 @@ factorisations.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
 from kernels.compiled_kernel import kernel
 
 __all__ = ["BUILT_INNER", "BUILT_OUTER", "FACTORISATIONS", "TOLERANCE", "factor_operator",
-           "held_force_change", "index_size", "newmark_lu_step", "operator_arrays",
-           "rest_with_force", "update_operator"]
+           "held_force_change", "index_size", "newmark_lu_step", "newmark_parameters_valid",
+           "operator_arrays", "rest_with_force", "update_operator"]
 
 _M, _C, _GI, _GO, _K, _D, _LU, _MINV = range(8)
 _H, _GAMMA, _BETA = 0, 1, 2
@@ -152,6 +154,15 @@ def update_operator(mats: NDArray[np.float64], index: NDArray[np.intp],
     tol = state[TOLERANCE]
     if abs(wi - state[BUILT_INNER]) > tol or abs(wo - state[BUILT_OUTER]) > tol:
         factor_operator(mats, index, state, wi, wo)
+
+
+@kernel
+def newmark_parameters_valid(step_s: float, gamma: float, beta: float) -> bool:
+    """Whether h > 0 (s), gamma >= 1/2 and beta >= (gamma + 1/2)^2 / 4 (unconditionally
+    stable average-acceleration family), all finite: the rule
+    :class:`~rotor_fe.newmark.NewmarkIntegrator` checks."""
+    return (math.isfinite(step_s) and step_s > 0.0 and math.isfinite(gamma) and gamma >= 0.5
+            and math.isfinite(beta) and beta >= (gamma + 0.5) ** 2 / 4.0 - 1e-15)
 
 
 @kernel

@@ -163,7 +163,10 @@ def _link(platform: str, name: str, work: Path, objects: dict[str, object]) -> P
                str(work / objects["objects"][platform]), "-lm"]
     if platform == "linux64":
         command[1:1] = ["-fPIC"]
-        command += ["-Wl,--no-undefined", "-Wl,-z,defs"]
+        command += ["-Wl,--no-undefined", "-Wl,-z,defs",
+                    f"-Wl,--version-script={_C_DIR / 'exports.map'}"]
+    else:  # only the functions marked for export (FMI2_Export): the FMI 2.0 ones
+        command += ["-Wl,--exclude-all-symbols"]
     done = subprocess.run(command, capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise StandaloneBuildError(f"linking the {platform} binary of {name} failed: "

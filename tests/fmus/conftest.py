@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from fmus.build import build_fmus
+from fmus.standalone.build import build_standalone_fmus
 
 
 @pytest.fixture(scope="session")
@@ -21,6 +22,16 @@ def built_fmus(tmp_path_factory) -> dict[str, Path]:
     started = time.perf_counter()
     paths = build_fmus(dest, force=True)
     print(f"\nbuilt {len(paths)} FMUs in {time.perf_counter() - started:.2f} s")
+    return paths
+
+
+@pytest.fixture(scope="session")
+def standalone_fmus(tmp_path_factory) -> dict[str, Path]:
+    """The standalone FMUs (no Python inside) by model identifier, freshly built."""
+    dest = tmp_path_factory.mktemp("fmus_standalone")
+    started = time.perf_counter()
+    paths = build_standalone_fmus(dest, force=True)
+    print(f"\nbuilt {len(paths)} standalone FMUs in {time.perf_counter() - started:.2f} s")
     return paths
 
 

@@ -61,9 +61,17 @@ static void logf_(const Instance *in, fmi2Status status, const char *format, ...
     const char *category = status == fmi2Error ? "logStatusError"
                            : status == fmi2Fatal ? "logStatusFatal"
                            : status == fmi2Warning ? "logStatusWarning" : "logAll";
-    /* the message is passed as an argument: a '%' in it is printed, not interpreted */
-    in->callbacks.logger(in->callbacks.componentEnvironment, in->name, status, category, "%s",
-                         line);
+    /* the message is the format (hosts that do not format, fmpy's among them, show it as
+     * it is), with every '%' doubled so that those that format print it once */
+    char escaped[2 * sizeof line];
+    size_t n = 0;
+    for (const char *p = line; *p && n + 2 < sizeof escaped; p++) {
+        escaped[n++] = *p;
+        if (*p == '%') escaped[n++] = '%';
+    }
+    escaped[n] = '\0';
+    in->callbacks.logger(in->callbacks.componentEnvironment, in->name, status, category,
+                         escaped);
     (void)status_name;
 }
 
