@@ -32,8 +32,8 @@ from fmus.gcc import fmi2_headers
 from fmus.standalone.model_data import write_model_data
 from fmus.standalone.unit_plans import UNITS, configurations, variables
 
-__all__ = ["COMPILERS", "StandaloneBuildError", "build_standalone_fmus", "default_dest",
-           "standalone_paths"]
+__all__ = ["COMPILERS", "StandaloneBuildError", "build_standalone_fmus", "built_platforms",
+           "default_dest", "standalone_paths"]
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 _C_DIR = Path(__file__).resolve().parent / "c"
@@ -199,6 +199,15 @@ def _build_one(name: str, dest: Path, digest: str) -> tuple[Path, list[str]]:
         target = dest / f"{name}.fmu"
         os.replace(partial, target)
     return target, built
+
+
+def built_platforms(dest: Path | None = None) -> dict[str, list[str]]:
+    """Model identifier -> the platforms its FMU in ``dest`` has binaries for."""
+    dest = default_dest() if dest is None else Path(dest)
+    try:
+        return dict(json.loads((dest / _MANIFEST).read_text(encoding="utf-8"))["platforms"])
+    except (OSError, ValueError, KeyError):
+        return {}
 
 
 def build_standalone_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]:

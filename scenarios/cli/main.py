@@ -88,6 +88,8 @@ def _parser() -> argparse.ArgumentParser:
     export.add_argument("scenario", nargs="?", type=Path,
                         help="scenario TOML (default: scenarios/fig10_loaded.toml)")
     export.add_argument("--out", type=Path, required=True, help="the .ssp file to write")
+    export.add_argument("--standalone", action="store_true",
+                        help="package the standalone compiled FMUs (no Python needed)")
     export.add_argument("--amb-model", choices=("nmcm", "linear", "fem-map"),
                         help="AMB force law (default: the scenario's first amb_models entry)")
     masters = sub.add_parser("masters", help="the scenario under Gauss-Seidel and Jacobi")
@@ -105,7 +107,11 @@ def _parser() -> argparse.ArgumentParser:
     integ.add_argument("--json", action="store_true", help="print JSON")
     build = sub.add_parser("build", help="build the FMUs into build/fmus")
     build.add_argument("--force", action="store_true", help="rebuild even if up to date")
-    build.add_argument("--dest", type=Path, help="folder (default build/fmus)")
+    build.add_argument("--dest", type=Path,
+                       help="folder (default build/fmus; standalone: build/fmus-standalone)")
+    build.add_argument("--standalone", action="store_true",
+                       help="the standalone FMUs: compiled, no Python at run time, binaries "
+                       "for linux64 and win64 (needs gcc; mingw-w64 for win64)")
     phys = sub.add_parser("physics", help="physics-core report of a model")
     phys.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
     phys.add_argument("--out", type=Path, default=Path("out/physics"), help="output folder")
@@ -285,7 +291,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
     from scenarios.runs.ssp_export import export_ssp
 
     scenario = load_scenario(args.scenario)
-    path = export_ssp(scenario, args.out, args.amb_model)
+    path = export_ssp(scenario, args.out, args.amb_model, standalone=args.standalone)
     info = read_ssp_info(path)
     amb_model = args.amb_model or scenario.info.amb_models[0]
     print(f"wrote {path}: {len(info.outputs)} components ({', '.join(info.outputs)}), "
@@ -322,9 +328,23 @@ def _integrator(args: argparse.Namespace) -> int:
     return 0
 
 
+def _build_standalone(args: argparse.Namespace) -> int:
+    from fmus.standalone.build import build_standalone_fmus, built_platforms
+
+    t0 = time.perf_counter()
+    paths = build_standalone_fmus(args.dest, force=args.force)
+    platforms = built_platforms(next(iter(paths.values())).parent)
+    for name, path in paths.items():
+        print(f"{name}: {path} ({', '.join(platforms.get(name, []))}; no Python needed)")
+    print(f"({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
 def _build(args: argparse.Namespace) -> int:
     from fmus.build import EXAMPLE_FMU, SIGNALS_FMU, build_fmus
 
+    if args.standalone:
+        return _build_standalone(args)
     t0 = time.perf_counter()
     paths = build_fmus(args.dest, force=args.force)
     for name, path in paths.items():
@@ -340,6 +360,7 @@ def _build(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``msds`` console command."""
     from fmus.build import FMUBuildError
+    from fmus.standalone.build import StandaloneBuildError
     from scenarios.cosim.unit_handles import UnitCallError
 
     args = _parser().parse_args(argv)
@@ -357,7 +378,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ModelFileError, ValueError) as exc:
         print(f"msds: error: {exc}", file=sys.stderr)
         return 2
-    except FMUBuildError as exc:
+    except (FMUBuildError, StandaloneBuildError) as exc:
         print(f"msds: error: cannot build the FMUs: {exc}", file=sys.stderr)
         return 2
     except UnitCallError as exc:

@@ -191,6 +191,8 @@ class FMUHandle:
         )
 
         self.name = name
+        #: the FMU file (.fmu)
+        self.path = Path(path)
         self.time_s = math.nan
         self.messages: list[str] = []
         md = model_description

@@ -179,7 +179,7 @@ def _note(scenario: Scenario, model: Any) -> str:
 
 
 def ssp_system(scenario: Scenario, amb_model: str | None = None,
-               fmu_dir: Path | None = None) -> SSPSystem:
+               fmu_dir: Path | None = None, standalone: bool = False) -> SSPSystem:
     """The SSP description of a scenario's system for one AMB model.
 
     Parameters
@@ -191,6 +191,10 @@ def ssp_system(scenario: Scenario, amb_model: str | None = None,
     fmu_dir : Path, optional
         Where the built-in FMUs and ``OperationSignals.fmu`` are built (default
         ``build/fmus``).
+    standalone : bool
+        Package the standalone compiled FMUs of the built-in units
+        (:mod:`fmus.standalone`, built in their default folder) instead of the pythonfmu
+        ones: a package that needs no Python.
 
     Raises
     ------
@@ -216,6 +220,14 @@ def ssp_system(scenario: Scenario, amb_model: str | None = None,
                              f"of the system once: {', '.join(system.units)}")
     files = unit_fmus(system, scenario, fmu_dir)
     build_fmus(fmu_dir)
+    if standalone:
+        from fmus.standalone.build import build_standalone_fmus
+
+        compiled = build_standalone_fmus()
+        for unit, spec in system.units.items():
+            if spec.builtin:
+                path = compiled[spec.fmu]
+                files[unit] = (path, read_model_description(str(path), validate=False))
     signals_path = (default_dest() if fmu_dir is None else Path(fmu_dir)) / SIGNALS_FMU
     signals_md = read_model_description(str(signals_path), validate=False)
     descriptions = {unit: md for unit, (_, md) in files.items()}
@@ -260,7 +272,7 @@ def ssp_system(scenario: Scenario, amb_model: str | None = None,
 
 
 def export_ssp(scenario: Scenario, out: str | Path, amb_model: str | None = None,
-               fmu_dir: Path | None = None) -> Path:
+               fmu_dir: Path | None = None, standalone: bool = False) -> Path:
     """Write the scenario's system as an SSP 1.0 package (see the module docstring).
 
     Parameters
@@ -272,6 +284,8 @@ def export_ssp(scenario: Scenario, out: str | Path, amb_model: str | None = None
         Default the scenario's first AMB model.
     fmu_dir : Path, optional
         Build folder of the FMUs (default ``build/fmus``).
+    standalone : bool
+        Package the standalone compiled FMUs (no Python needed), see :func:`ssp_system`.
 
     Returns
     -------
@@ -290,7 +304,7 @@ def export_ssp(scenario: Scenario, out: str | Path, amb_model: str | None = None
     if not out.parent.is_dir():
         raise SSPExportError(f"--out {out}: folder {out.parent} does not exist")
     try:
-        system = ssp_system(scenario, amb_model, fmu_dir)
+        system = ssp_system(scenario, amb_model, fmu_dir, standalone)
     except SSPExportError:
         raise
     except ModelFileError as exc:  # a bad model, system description or FMU: the same line

@@ -58,8 +58,10 @@ def _extract(fmu: Path, folder: Path) -> Path:
     return target
 
 
-def write_plan(scenario, amb_model: str, fmu_dir: Path, folder: Path):
-    """Run the fmpy master on ``scenario`` and write what it did as the C host's plan.
+def write_plan(scenario, amb_model: str, fmu_dir: Path | None, folder: Path,
+               backend: str = "fmu"):
+    """Run the fmpy master on ``scenario`` and write what it did as the C host's plan
+    (``backend``: the pythonfmu FMUs of ``fmu_dir`` or the standalone ones).
 
     Returns (plan path, signals path, the master's result, the names of the host's
     CSV columns after the time).
@@ -74,7 +76,7 @@ def write_plan(scenario, amb_model: str, fmu_dir: Path, folder: Path):
 
     FMUHandle.set_parameters = record
     try:
-        handles = open_units(system, scenario, model, amb_model, "fmu", fmu_dir)
+        handles = open_units(system, scenario, model, amb_model, backend, fmu_dir)
     finally:
         FMUHandle.set_parameters = original
     try:
@@ -84,7 +86,7 @@ def write_plan(scenario, amb_model: str, fmu_dir: Path, folder: Path):
         index = {name: k for k, name in enumerate(names)}
         lines = [f"step {settings.step_s!r}", f"steps {settings.n_steps}", "start 0.0"]
         for name in names:
-            path = fmu_dir / f"{system.units[name].fmu}.fmu"
+            path = Path(handles[name].path)
             md = read_model_description(str(path))
             lines.append(f"unit {name} {_extract(path, folder)} "
                          f"{md.coSimulation.modelIdentifier} {md.guid}")
