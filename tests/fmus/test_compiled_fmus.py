@@ -28,9 +28,13 @@ from kernels.compiled_kernel import AOT_MANIFEST
 UNITS = {"DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit}
 #: The kernels each unit calls from Python at every step, which must be compiled.
 ENTRY_KERNELS = {
-    "DualRotor": {"fmus.rotor_unit_kernel.rotor_unit_step", "rotor_fe.newmark_lu.factor_operator"},
-    "AMB": {"amb_nmcm.circuit_tangent.bearing_outputs", "amb_nmcm.linear_law.linear_outputs"},
-    "Controller": {"controller.pid_kernel.pid_samples", "controller.pid_kernel.pid_sample"},
+    "DualRotor": {"fmus.rotor_unit_kernel.rotor_unit_step",
+                  "fmus.rotor_unit_kernel.rotor_unit_start",
+                  "rotor_fe.newmark_lu.factor_operator"},
+    "AMB": {"amb_nmcm.circuit_tangent.bearing_outputs", "amb_nmcm.linear_law.linear_outputs",
+            "amb_nmcm.fem_map_kernel.fem_map_outputs"},
+    "Controller": {"fmus.controller_unit_kernel.controller_unit_start",
+                   "fmus.controller_unit_kernel.controller_unit_step"},
 }
 STEPS, STEP_S = 6, 1e-4
 
