@@ -33,29 +33,31 @@ def fmi2_headers() -> Path:
     return folder
 
 
-def compile_shared_library(source: Path, out: Path, flags: Sequence[str],
+def compile_shared_library(source: Path | Sequence[Path], out: Path, flags: Sequence[str],
                            include: Sequence[Path] = (), libraries: Sequence[str] = ()) -> Path:
-    """``gcc -shared -fPIC FLAGS -I... -o OUT SOURCE LIBRARIES``; returns ``out``.
+    """``gcc -shared -fPIC FLAGS -I... -o OUT SOURCE... LIBRARIES``; returns ``out``.
 
-    The FMI 2.0 headers (:func:`fmi2_headers`) are always on the include path.
+    ``source``: one C file or several (compiled into one library). The FMI 2.0 headers
+    (:func:`fmi2_headers`) are always on the include path.
 
     Raises
     ------
     CompileError
         gcc missing or failing (with gcc's messages).
     """
+    sources = [Path(source)] if isinstance(source, (str, Path)) else [Path(s) for s in source]
+    names = ", ".join(s.name for s in sources)
     gcc = shutil.which("gcc") or shutil.which("cc")
     if gcc is None:
-        raise CompileError(f"gcc not found on PATH: it compiles {source.name} into an FMU "
-                           "binary")
+        raise CompileError(f"gcc not found on PATH: it compiles {names} into an FMU binary")
     includes = [f"-I{folder}" for folder in (*include, fmi2_headers())]
-    command = [gcc, "-shared", "-fPIC", *flags, *includes, "-o", str(out), str(source),
-               *libraries]
+    command = [gcc, "-shared", "-fPIC", *flags, *includes, "-o", str(out),
+               *(str(s) for s in sources), *libraries]
     try:
         done = subprocess.run(command, capture_output=True, text=True, check=False)
     except OSError as exc:
         raise CompileError(f"cannot run gcc ({gcc}): {exc}") from None
     if done.returncode != 0:
-        raise CompileError(f"gcc failed on {source.name} (exit status {done.returncode}): "
+        raise CompileError(f"gcc failed on {names} (exit status {done.returncode}): "
                            f"{done.stderr.strip()}")
     return out

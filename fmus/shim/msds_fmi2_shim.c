@@ -4,16 +4,16 @@
  * pythonfmu's prebuilt binary (shipped beside this one as libpythonfmu-export.so) runs the
  * unit's Python code, but it expects a Python interpreter already in the process: it is
  * not linked against libpython, and it starts the interpreter with whatever home the
- * host's PATH suggests. This shim makes the FMU load in any FMI host:
+ * host's PATH suggests. This shim makes the FMU load in any FMI host, and never crash it:
  *
- *   1. On the first fmi2Instantiate it reads resources/msds_python_runtime.txt, written by
+ *   1. fmi2Instantiate refuses, with one line on stderr and to the logger and NULL, a Model
+ *      Exchange request (these FMUs are co-simulation only), a resource location that is
+ *      not a file URI (file:///..., file:/...), and a GUID other than the FMU's (recorded
+ *      in resources/msds_python_runtime.txt from its modelDescription.xml).
+ *   2. On the first instantiation in the process it reads that record, written by
  *      `msds build`: the Python version, libpython, the Python home and the folders that
- *      provide numpy, scipy and numba.
- *   2. In a host with no Python (a C/C++ tool) it loads that libpython with RTLD_GLOBAL
- *      and starts an isolated interpreter (environment variables and the host's PATH are
- *      ignored) with that home. In a Python host it uses the host's interpreter, if it is
- *      the same Python version. Either way the recorded package folders are appended to
- *      sys.path (site.addsitedir) when they are not there yet.
+ *      provide numpy; MSDS_FMU_PYTHON and MSDS_FMU_PACKAGES relocate them (see
+ *      python_runtime.c for which Python is used: the process's own if it holds one).
  *   3. It imports the FMU's slave module; if that fails, fmi2Instantiate returns NULL and
  *      one line on stderr (and to the logger) names the missing module, the Python and
  *      the folders searched.
@@ -24,6 +24,16 @@
  * finite Real inputs are then copies in C, without entering Python (pythonfmu's calls
  * cost ~10 us each); anything else (parameters, refusals, NaN) goes to the slave as before.
  *
+ * Locks (every FMU of the project in a process has its own copy of this binary):
+ *   - the process lock (msds_fmi2_process_lock, in libmsds_fmi2_process.so beside this
+ *     binary, loaded RTLD_GLOBAL so that every copy finds the first one loaded) serialises
+ *     the start of Python and every instantiation by pythonfmu, across all copies; g_state,
+ *     g_message, g_own_interpreter, `py` and `inner` are written only under it, and
+ *     g_state (0 = not started, 1 = ready, -1 = failed) is published last with a release
+ *     store: a thread that reads 1 with an acquire load may use the others without a lock;
+ *   - g_direct_lock guards the direct-value list and its nodes: it is held while a node is
+ *     looked up and its values copied, and while one is added or unlinked and freed.
+ *
  * It keeps one Python thread state per host thread (pythonfmu would create and destroy
  * one in every call), returns fmi2Error instead of pythonfmu's fmi2Fatal when the unit
  * reported an error of its own instance (fmus/slave.py), and at process exit releases
@@ -31,88 +41,23 @@
  * resolved with dlsym only, so the shim itself loads without Python; Python.h is used
  * for the types.
  */
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
+#define _GNU_SOURCE
+#include "python_runtime.h"
 
 #include <dlfcn.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
 
-#define MSG_LEN 4096
-#define PATH_LEN 4096
-#define MAX_SITES 16
-#define RUNTIME_FILE "msds_python_runtime.txt"
 #define INNER_BINARY "libpythonfmu-export.so"
-
-/* ------------------------------------------------------------------------------------ */
-/* Python C API, resolved at run time                                                   */
-
-static struct {
-    int (*IsInitialized)(void);
-    const char *(*GetVersion)(void);
-    void (*ConfigInitIsolated)(PyConfig *);
-    PyStatus (*ConfigSetBytesString)(PyConfig *, wchar_t **, const char *);
-    void (*ConfigClear)(PyConfig *);
-    PyStatus (*InitializeFromConfig)(const PyConfig *);
-    int (*StatusException)(PyStatus);
-    PyThreadState *(*SaveThread)(void);
-    PyGILState_STATE (*GILEnsure)(void);
-    void (*GILRelease)(PyGILState_STATE);
-    PyThreadState *(*ThisThreadState)(void);
-    PyObject *(*ImportModule)(const char *);
-    PyObject *(*GetAttrString)(PyObject *, const char *);
-    PyObject *(*CallObject)(PyObject *, PyObject *);
-    PyObject *(*CallArgs)(PyObject *, ...);
-    PyObject *(*DecodeFS)(const char *);
-    PyObject *(*SysGetObject)(const char *);
-    int (*ListInsert)(PyObject *, Py_ssize_t, PyObject *);
-    int (*Contains)(PyObject *, PyObject *);
-    PyObject *(*Str)(PyObject *);
-    const char *(*AsUTF8)(PyObject *);
-    long (*AsLong)(PyObject *);
-    void (*Fetch)(PyObject **, PyObject **, PyObject **);
-    void (*Clear)(void);
-    void (*DecRef)(PyObject *);
-} py;
-
-struct symbol {
-    const char *name;
-    void **slot;
-};
-
-static const struct symbol PY_SYMBOLS[] = {
-    {"Py_IsInitialized", (void **)&py.IsInitialized},
-    {"Py_GetVersion", (void **)&py.GetVersion},
-    {"PyConfig_InitIsolatedConfig", (void **)&py.ConfigInitIsolated},
-    {"PyConfig_SetBytesString", (void **)&py.ConfigSetBytesString},
-    {"PyConfig_Clear", (void **)&py.ConfigClear},
-    {"Py_InitializeFromConfig", (void **)&py.InitializeFromConfig},
-    {"PyStatus_Exception", (void **)&py.StatusException},
-    {"PyEval_SaveThread", (void **)&py.SaveThread},
-    {"PyGILState_Ensure", (void **)&py.GILEnsure},
-    {"PyGILState_Release", (void **)&py.GILRelease},
-    {"PyGILState_GetThisThreadState", (void **)&py.ThisThreadState},
-    {"PyImport_ImportModule", (void **)&py.ImportModule},
-    {"PyObject_GetAttrString", (void **)&py.GetAttrString},
-    {"PyObject_CallObject", (void **)&py.CallObject},
-    {"PyObject_CallFunctionObjArgs", (void **)&py.CallArgs},
-    {"PyUnicode_DecodeFSDefault", (void **)&py.DecodeFS},
-    {"PySys_GetObject", (void **)&py.SysGetObject},
-    {"PyList_Insert", (void **)&py.ListInsert},
-    {"PySequence_Contains", (void **)&py.Contains},
-    {"PyObject_Str", (void **)&py.Str},
-    {"PyUnicode_AsUTF8", (void **)&py.AsUTF8},
-    {"PyLong_AsLong", (void **)&py.AsLong},
-    {"PyErr_Fetch", (void **)&py.Fetch},
-    {"PyErr_Clear", (void **)&py.Clear},
-    {"Py_DecRef", (void **)&py.DecRef},
-};
+#define PROCESS_LOCK_BINARY "libmsds_fmi2_process.so"
+#define PROCESS_LOCK_SYMBOL "msds_fmi2_process_lock"
 
 /* ------------------------------------------------------------------------------------ */
 /* pythonfmu's binary: the forwarded functions                                         */
@@ -134,26 +79,25 @@ static struct {
 } inner;
 
 /* ------------------------------------------------------------------------------------ */
-/* State of this binary (one per FMU file loaded)                                      */
+/* State of this binary (one copy per FMU file loaded); see "Locks" above               */
 
-static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
-static int g_state;                  /* 0 = not started, 1 = ready, -1 = failed */
-static int g_own_interpreter;        /* 1 if this shim started Python (no Python host) */
+static pthread_mutex_t g_own_lock = PTHREAD_MUTEX_INITIALIZER; /* if no process lock */
+static pthread_mutex_t *g_process_lock;
+static pthread_once_t g_process_lock_once = PTHREAD_ONCE_INIT;
+static atomic_int g_state;
+static int g_own_interpreter;        /* 1 if this copy started Python */
 static char g_message[MSG_LEN];      /* why the start failed */
 static __thread int t_thread_state;  /* this host thread has a Python thread state */
 
-struct runtime {
-    char version[32];                /* "3.11" */
-    char libpython[PATH_LEN];
-    char home[PATH_LEN];
-    char sites[MAX_SITES][PATH_LEN];
-    int n_sites;
-};
+static inline int ready(void) {
+    return atomic_load_explicit(&g_state, memory_order_acquire) == 1;
+}
 
-static void fail(const char *format, ...) {
+/* A message into why (truncated to size: a message, not data). */
+static void note(char *why, size_t size, const char *format, ...) {
     va_list args;
     va_start(args, format);
-    vsnprintf(g_message, sizeof g_message, format, args);
+    vsnprintf(why, size, format, args);
     va_end(args);
 }
 
@@ -168,14 +112,33 @@ static int own_folder(char *out, size_t size) {
     return 1;
 }
 
-/* A file URI (file:///a/b, file:/a/b, percent-encoded) or a plain path -> path. */
-static void uri_to_path(const char *uri, char *out, size_t size) {
-    const char *p = uri;
-    if (strncmp(p, "file://", 7) == 0) {
-        p += 7;
-        if (*p != '/') p = strchr(p, '/') ? strchr(p, '/') : p; /* file://host/path */
-    } else if (strncmp(p, "file:", 5) == 0) {
-        p += 5;
+/* The process lock: the first copy's libmsds_fmi2_process.so in the global scope. */
+static void find_process_lock(void) {
+    void *found = dlsym(RTLD_DEFAULT, PROCESS_LOCK_SYMBOL);
+    char folder[PATH_LEN], path[PATH_LEN];
+    if (found == NULL && own_folder(folder, sizeof folder) &&
+        path_join(path, sizeof path, folder, PROCESS_LOCK_BINARY) &&
+        dlopen(path, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE) != NULL)
+        found = dlsym(RTLD_DEFAULT, PROCESS_LOCK_SYMBOL);
+    g_process_lock = found != NULL ? (pthread_mutex_t *)found : &g_own_lock;
+}
+
+static pthread_mutex_t *process_lock(void) {
+    pthread_once(&g_process_lock_once, find_process_lock);
+    return g_process_lock;
+}
+
+/* A file URI (file:///a/b, file://localhost/a/b, file:/a/b, percent-encoded) -> path;
+ * 0 if it is none. */
+static int uri_to_path(const char *uri, char *out, size_t size) {
+    const char *p;
+    if (strncmp(uri, "file://", 7) == 0) {
+        p = strchr(uri + 7, '/'); /* file://host/path */
+        if (p == NULL) return 0;
+    } else if (strncmp(uri, "file:/", 6) == 0) {
+        p = uri + 5;
+    } else {
+        return 0;
     }
     size_t n = 0;
     while (*p && n + 1 < size) {
@@ -189,176 +152,7 @@ static void uri_to_path(const char *uri, char *out, size_t size) {
     }
     while (n > 1 && out[n - 1] == '/') n--;
     out[n] = '\0';
-}
-
-static int read_runtime(const char *resources, struct runtime *rt) {
-    char path[PATH_LEN];
-    snprintf(path, sizeof path, "%s/%s", resources, RUNTIME_FILE);
-    FILE *file = fopen(path, "r");
-    if (file == NULL) {
-        fail("cannot read %s", path);
-        return 0;
-    }
-    memset(rt, 0, sizeof *rt);
-    char line[PATH_LEN + 64];
-    while (fgets(line, sizeof line, file)) {
-        line[strcspn(line, "\r\n")] = '\0';
-        char *value = strchr(line, '=');
-        if (line[0] == '#' || value == NULL) continue;
-        *value++ = '\0';
-        if (strcmp(line, "python_version") == 0) {
-            snprintf(rt->version, sizeof rt->version, "%s", value);
-        } else if (strcmp(line, "libpython") == 0) {
-            snprintf(rt->libpython, sizeof rt->libpython, "%s", value);
-        } else if (strcmp(line, "home") == 0) {
-            snprintf(rt->home, sizeof rt->home, "%s", value);
-        } else if (strcmp(line, "site") == 0 && rt->n_sites < MAX_SITES) {
-            snprintf(rt->sites[rt->n_sites++], PATH_LEN, "%s", value);
-        }
-    }
-    fclose(file);
-    if (rt->version[0] == '\0' || rt->home[0] == '\0') {
-        fail("%s: python_version or home missing", path);
-        return 0;
-    }
-    return 1;
-}
-
-static int resolve(void *handle, const struct symbol *symbols, size_t n, const char *from) {
-    for (size_t k = 0; k < n; k++) {
-        *symbols[k].slot = dlsym(handle, symbols[k].name);
-        if (*symbols[k].slot == NULL) {
-            fail("%s has no symbol %s", from, symbols[k].name);
-            return 0;
-        }
-    }
-    return 1;
-}
-
-/* "Type: message" of the pending Python exception (cleared), into out. */
-static void exception_text(char *out, size_t size) {
-    PyObject *type = NULL, *value = NULL, *trace = NULL;
-    py.Fetch(&type, &value, &trace);
-    const char *name = "error";
-    PyObject *name_obj = type ? py.GetAttrString(type, "__name__") : NULL;
-    if (name_obj) name = py.AsUTF8(name_obj);
-    PyObject *text = value ? py.Str(value) : NULL;
-    const char *detail = text ? py.AsUTF8(text) : "";
-    snprintf(out, size, "%s: %s", name ? name : "error", detail ? detail : "");
-    py.Clear();
-    PyObject *refs[] = {name_obj, text, type, value, trace};
-    for (size_t k = 0; k < sizeof refs / sizeof refs[0]; k++)
-        if (refs[k]) py.DecRef(refs[k]);
-}
-
-static void sites_text(const struct runtime *rt, char *out, size_t size) {
-    out[0] = '\0';
-    for (int k = 0; k < rt->n_sites; k++) {
-        size_t used = strlen(out);
-        snprintf(out + used, size - used, "%s%s", k ? ", " : "", rt->sites[k]);
-    }
-}
-
-/* Start (or join) the interpreter. Returns with the GIL held by this thread. */
-static int start_python(const struct runtime *rt, PyGILState_STATE *gil) {
-    void *host = dlsym(RTLD_DEFAULT, "Py_IsInitialized");
-    if (host != NULL && ((int (*)(void))host)()) {
-        /* a Python host: its interpreter, if it is the same Python */
-        if (!resolve(RTLD_DEFAULT, PY_SYMBOLS, sizeof PY_SYMBOLS / sizeof PY_SYMBOLS[0],
-                     "the host process"))
-            return 0;
-        const char *version = py.GetVersion();
-        size_t n = strlen(rt->version);
-        if (strncmp(version, rt->version, n) != 0 || (version[n] != '.' && version[n] != ' ')) {
-            fail("the host's Python is %.*s, this FMU needs Python %s (its packages are built "
-                 "for it)", (int)strcspn(version, " "), version, rt->version);
-            return 0;
-        }
-        *gil = py.GILEnsure();
-        return 1;
-    }
-    if (rt->libpython[0] == '\0') {
-        fail("no Python in this process, and the FMU was built with a Python that has no "
-             "shared library: it runs only in a Python %s host", rt->version);
-        return 0;
-    }
-    void *lib = dlopen(rt->libpython, RTLD_NOW | RTLD_GLOBAL);
-    if (lib == NULL) {
-        fail("cannot load %s (%s)", rt->libpython, dlerror());
-        return 0;
-    }
-    if (!resolve(lib, PY_SYMBOLS, sizeof PY_SYMBOLS / sizeof PY_SYMBOLS[0], rt->libpython))
-        return 0;
-    if (py.IsInitialized()) { /* started meanwhile by another FMU's shim */
-        *gil = py.GILEnsure();
-        return 1;
-    }
-    PyConfig config;
-    py.ConfigInitIsolated(&config);     /* no PYTHONHOME/PYTHONPATH, no user site, no PATH */
-    config.site_import = 0;             /* sys.path gets the recorded folders only */
-    config.install_signal_handlers = 0; /* the host owns the signals */
-    PyStatus status = py.ConfigSetBytesString(&config, &config.home, rt->home);
-    if (!py.StatusException(status)) status = py.InitializeFromConfig(&config);
-    py.ConfigClear(&config);
-    if (py.StatusException(status)) {
-        fail("cannot start Python %s with home %s: %s", rt->version, rt->home,
-             status.err_msg ? status.err_msg : "?");
-        return 0;
-    }
-    g_own_interpreter = 1;
-    *gil = PyGILState_LOCKED; /* this thread holds the GIL and the main thread state */
-    return 1;
-}
-
-/* sys.path: the recorded package folders appended (site.addsitedir, which also runs their
- * .pth files) where missing, and the FMU's resources first. With the GIL held. */
-static int prepare_path(const struct runtime *rt, const char *resources, char *why,
-                        size_t size) {
-    PyObject *sys_path = py.SysGetObject("path"); /* borrowed */
-    PyObject *site = py.ImportModule("site");
-    PyObject *addsitedir = site ? py.GetAttrString(site, "addsitedir") : NULL;
-    int ok = sys_path != NULL && addsitedir != NULL;
-    for (int k = 0; ok && k < rt->n_sites; k++) {
-        PyObject *folder = py.DecodeFS(rt->sites[k]);
-        ok = folder != NULL;
-        if (ok && py.Contains(sys_path, folder) == 0) {
-            PyObject *result = py.CallArgs(addsitedir, folder, NULL);
-            ok = result != NULL;
-            if (result) py.DecRef(result);
-        }
-        if (folder) py.DecRef(folder);
-    }
-    if (ok) {
-        PyObject *folder = py.DecodeFS(resources);
-        ok = folder != NULL;
-        if (ok && py.Contains(sys_path, folder) == 0) ok = py.ListInsert(sys_path, 0, folder) == 0;
-        if (folder) py.DecRef(folder);
-    }
-    if (!ok) exception_text(why, size);
-    if (addsitedir) py.DecRef(addsitedir);
-    if (site) py.DecRef(site);
-    return ok;
-}
-
-/* Import the FMU's slave module (named in resources/slavemodule.txt). With the GIL held. */
-static int import_slave(const char *resources, char *why, size_t size) {
-    char path[PATH_LEN], module[256] = "";
-    snprintf(path, sizeof path, "%s/slavemodule.txt", resources);
-    FILE *file = fopen(path, "r");
-    if (file == NULL || fgets(module, sizeof module, file) == NULL) {
-        if (file) fclose(file);
-        snprintf(why, size, "cannot read %s", path);
-        return 0;
-    }
-    fclose(file);
-    module[strcspn(module, "\r\n ")] = '\0';
-    PyObject *imported = py.ImportModule(module);
-    if (imported == NULL) {
-        exception_text(why, size);
-        return 0;
-    }
-    py.DecRef(imported);
-    return 1;
+    return *p == '\0';
 }
 
 static void release_at_exit(void) {
@@ -367,66 +161,50 @@ static void release_at_exit(void) {
         inner.finalize();
 }
 
-/* Load Python and pythonfmu's binary once; 1 on success, else g_message says why. */
-static int start(const char *resource_uri) {
-    pthread_mutex_lock(&g_lock);
-    if (g_state != 0) {
-        pthread_mutex_unlock(&g_lock);
-        return g_state == 1;
+/* Load pythonfmu's binary from this binary's folder. */
+static int load_inner(char *why, size_t size) {
+    char folder[PATH_LEN], path[PATH_LEN];
+    if (!own_folder(folder, sizeof folder) || !path_join(path, sizeof path, folder,
+                                                          INNER_BINARY)) {
+        note(why, size, "cannot find the folder of this binary");
+        return 0;
     }
-    char folder[PATH_LEN], resources[PATH_LEN];
-    struct runtime rt;
-    int ok = own_folder(folder, sizeof folder);
-    if (!ok) fail("cannot find the folder of this binary");
-    if (ok) {
-        if (resource_uri != NULL && resource_uri[0] != '\0') {
-            uri_to_path(resource_uri, resources, sizeof resources);
-        } else {
-            snprintf(resources, sizeof resources, "%s/../../resources", folder);
-        }
-        ok = read_runtime(resources, &rt);
+    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (lib == NULL) {
+        note(why, size, "cannot load pythonfmu's binary %s (%s)", path, dlerror());
+        return 0;
     }
-    PyGILState_STATE gil = PyGILState_UNLOCKED;
-    int have_gil = 0;
-    if (ok) ok = have_gil = start_python(&rt, &gil);
-    if (ok) {
-        char why[MSG_LEN], sites[MSG_LEN];
-        ok = prepare_path(&rt, resources, why, sizeof why) &&
-             import_slave(resources, why, sizeof why);
-        if (!ok) {
-            sites_text(&rt, sites, sizeof sites);
-            fail("%s (Python %s, home %s, packages searched in: %s)", why, rt.version,
-                 g_own_interpreter ? rt.home : "of the host", sites[0] ? sites : "-");
-        }
-    }
-    if (have_gil) {
-        if (g_own_interpreter) {
-            py.SaveThread(); /* keep the main thread state, release the GIL */
-            t_thread_state = 1;
-        } else {
-            py.GILRelease(gil);
-        }
-    }
-    if (ok) {
-        char path[PATH_LEN];
-        snprintf(path, sizeof path, "%s/%s", folder, INNER_BINARY);
-        void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-        if (lib == NULL) {
-            fail("cannot load pythonfmu's binary %s (%s)", path, dlerror());
-            ok = 0;
-        }
-        static const struct symbol INNER_SYMBOLS[] = {
+    static const struct {
+        const char *name;
+        void **slot;
+    } SYMBOLS[] = {
 #define ENTRY(name) {"fmi2" #name, (void **)&inner.name},
-            FMI2_FUNCTIONS(ENTRY)
+        FMI2_FUNCTIONS(ENTRY)
 #undef ENTRY
-            {"finalizePythonInterpreter", (void **)&inner.finalize},
-        };
-        if (ok) ok = resolve(lib, INNER_SYMBOLS, sizeof INNER_SYMBOLS / sizeof INNER_SYMBOLS[0],
-                             path);
-        if (ok) atexit(release_at_exit);
+        {"finalizePythonInterpreter", (void **)&inner.finalize},
+    };
+    for (size_t k = 0; k < sizeof SYMBOLS / sizeof SYMBOLS[0]; k++) {
+        *SYMBOLS[k].slot = dlsym(lib, SYMBOLS[k].name);
+        if (*SYMBOLS[k].slot == NULL) {
+            note(why, size, "%s has no symbol %s", path, SYMBOLS[k].name);
+            return 0;
+        }
     }
-    g_state = ok ? 1 : -1;
-    pthread_mutex_unlock(&g_lock);
+    return 1;
+}
+
+/* Start Python and load pythonfmu's binary, once per copy; with the process lock held.
+ * 1 on success, else g_message says why (and every later call fails the same way). */
+static int start_locked(const struct runtime *recorded, const char *resources) {
+    int state = atomic_load_explicit(&g_state, memory_order_relaxed);
+    if (state != 0) return state == 1;
+    struct runtime rt = *recorded;
+    int ok = runtime_relocate(&rt, g_message, sizeof g_message) &&
+             python_start(&rt, resources, &g_own_interpreter, g_message, sizeof g_message) &&
+             load_inner(g_message, sizeof g_message);
+    if (g_own_interpreter) t_thread_state = 1; /* python_start kept the main thread state */
+    if (ok) atexit(release_at_exit);
+    atomic_store_explicit(&g_state, ok ? 1 : -1, memory_order_release);
     return ok;
 }
 
@@ -471,7 +249,8 @@ typedef struct Direct {
     struct Direct *next;
 } Direct;
 
-static Direct *g_direct;
+static pthread_mutex_t g_direct_lock = PTHREAD_MUTEX_INITIALIZER;
+static Direct *g_direct;  /* guarded by g_direct_lock, nodes included */
 static __thread double *t_pending_values;
 static __thread const unsigned char *t_pending_kinds;
 static __thread size_t t_pending_n;
@@ -486,10 +265,40 @@ __attribute__((visibility("default"))) void msds_register_values(double *values,
     t_pending_n = n;
 }
 
-static Direct *direct_of(fmi2Component c) {
-    for (Direct *d = g_direct; d != NULL; d = d->next)
+/* The node of c; with g_direct_lock held. */
+static const Direct *direct_of(fmi2Component c) {
+    for (const Direct *d = g_direct; d != NULL; d = d->next)
         if (d->component == c) return d;
     return NULL;
+}
+
+/* Copy the values of vr into v if c has direct values and all vr are readable Reals. */
+static int direct_get(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
+    pthread_mutex_lock(&g_direct_lock);
+    const Direct *d = direct_of(c);
+    size_t k = 0;
+    if (d != NULL)
+        while (k < n && vr[k] < d->n && d->kinds[vr[k]] != NOT_REAL) k++;
+    int done = d != NULL && k == n;
+    if (done)
+        for (k = 0; k < n; k++) v[k] = d->values[vr[k]];
+    pthread_mutex_unlock(&g_direct_lock);
+    return done;
+}
+
+/* Write v into the inputs vr if c has direct values, all vr are Real inputs, v finite. */
+static int direct_set(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                      const fmi2Real v[]) {
+    pthread_mutex_lock(&g_direct_lock);
+    const Direct *d = direct_of(c);
+    size_t k = 0;
+    if (d != NULL)
+        while (k < n && vr[k] < d->n && d->kinds[vr[k]] == REAL_INPUT && isfinite(v[k])) k++;
+    int done = d != NULL && k == n;
+    if (done)
+        for (k = 0; k < n; k++) d->values[vr[k]] = v[k];
+    pthread_mutex_unlock(&g_direct_lock);
+    return done;
 }
 
 static void direct_add(fmi2Component c) {
@@ -497,17 +306,17 @@ static void direct_add(fmi2Component c) {
         Direct *d = malloc(sizeof *d);
         if (d != NULL) {
             *d = (Direct){c, t_pending_values, t_pending_kinds, t_pending_n, NULL};
-            pthread_mutex_lock(&g_lock);
+            pthread_mutex_lock(&g_direct_lock);
             d->next = g_direct;
             g_direct = d;
-            pthread_mutex_unlock(&g_lock);
+            pthread_mutex_unlock(&g_direct_lock);
         }
     }
     t_pending_values = NULL;
 }
 
 static void direct_remove(fmi2Component c) {
-    pthread_mutex_lock(&g_lock);
+    pthread_mutex_lock(&g_direct_lock);
     for (Direct **p = &g_direct; *p != NULL; p = &(*p)->next) {
         if ((*p)->component == c) {
             Direct *gone = *p;
@@ -516,7 +325,7 @@ static void direct_remove(fmi2Component c) {
             break;
         }
     }
-    pthread_mutex_unlock(&g_lock);
+    pthread_mutex_unlock(&g_direct_lock);
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -526,67 +335,95 @@ const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
+/* One line on stderr and to the logger (if any) for an instantiation that returns NULL. */
+static void refuse(fmi2String name, const fmi2CallbackFunctions *functions, const char *what,
+                   const char *why) {
+    fprintf(stderr, "FMU instance '%s': %s: %s\n", name, what, why);
+    fflush(stderr);
+    if (functions != NULL && functions->logger != NULL)
+        functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                          "%s: %s", what, why);
+}
+
+/* The arguments of fmi2Instantiate checked, the record read: 0 and why if refused. */
+static int check_request(fmi2Type fmuType, fmi2String guid, fmi2String resourceLocation,
+                         char *resources, struct runtime *rt, char *why, size_t size) {
+    if (fmuType != fmi2CoSimulation) {
+        note(why, size, "fmuType %d (%s) requested: this FMU is co-simulation only "
+                 "(fmi2CoSimulation = 1)", (int)fmuType,
+                 fmuType == fmi2ModelExchange ? "fmi2ModelExchange" : "unknown");
+        return 0;
+    }
+    if (resourceLocation == NULL || resourceLocation[0] == '\0') {
+        note(why, size, "fmuResourceLocation is %s: expected the file URI of the FMU's "
+                 "resources folder (file:///.../resources)",
+                 resourceLocation == NULL ? "NULL" : "empty");
+        return 0;
+    }
+    if (!uri_to_path(resourceLocation, resources, PATH_LEN)) {
+        note(why, size, "fmuResourceLocation '%.1000s' is not a file URI: expected "
+                 "file:///.../resources", resourceLocation);
+        return 0;
+    }
+    if (!runtime_read(resources, rt, why, size)) return 0;
+    if (guid == NULL || strcmp(guid, rt->guid) != 0) {
+        note(why, size, "GUID '%.200s' is not this FMU's ('%s', from its "
+                 "modelDescription.xml)", guid ? guid : "(NULL)", rt->guid);
+        return 0;
+    }
+    return 1;
+}
+
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String guid,
                               fmi2String resourceLocation,
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible,
                               fmi2Boolean loggingOn) {
-    if (!start(resourceLocation)) {
-        const char *name = instanceName ? instanceName : "?";
-        fprintf(stderr, "FMU instance '%s': cannot start: %s\n", name, g_message);
-        fflush(stderr);
-        if (functions != NULL && functions->logger != NULL)
-            functions->logger(functions->componentEnvironment, name, fmi2Error,
-                              "logStatusError", "cannot start: %s", g_message);
+    const char *name = instanceName ? instanceName : "?";
+    char resources[PATH_LEN], why[MSG_LEN];
+    struct runtime rt;
+    if (!check_request(fmuType, guid, resourceLocation, resources, &rt, why, sizeof why)) {
+        refuse(name, functions, "refused", why);
+        return NULL;
+    }
+    pthread_mutex_t *lock = process_lock();
+    pthread_mutex_lock(lock);
+    if (!start_locked(&rt, resources)) {
+        pthread_mutex_unlock(lock);
+        refuse(name, functions, "cannot start", g_message);
         return NULL;
     }
     thread_state();
     t_pending_values = NULL;
     fmi2Component component = inner.Instantiate(instanceName, fmuType, guid, resourceLocation,
                                                 functions, visible, loggingOn);
+    pthread_mutex_unlock(lock);
     direct_add(component);
     if (component == NULL) {
         fprintf(stderr, "FMU instance '%s': pythonfmu could not instantiate the slave%s\n",
-                instanceName ? instanceName : "?",
-                loggingOn ? "" : " (instantiate with logging on for its message)");
+                name, loggingOn ? "" : " (instantiate with logging on for its message)");
         fflush(stderr);
     }
     return component;
 }
 
 void fmi2FreeInstance(fmi2Component c) {
-    if (g_state != 1 || c == NULL) return;
+    if (!ready() || c == NULL) return;
     thread_state();
     direct_remove(c);
     inner.FreeInstance(c);
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
-    if (g_state != 1) return fmi2Error;
-    const Direct *d = direct_of(c);
-    if (d != NULL) {
-        size_t k = 0;
-        while (k < n && vr[k] < d->n && d->kinds[vr[k]] != NOT_REAL) k++;
-        if (k == n) {
-            for (k = 0; k < n; k++) v[k] = d->values[vr[k]];
-            return fmi2OK;
-        }
-    }
+    if (!ready()) return fmi2Error;
+    if (direct_get(c, vr, n, v)) return fmi2OK;
     thread_state();
     return status_of(inner.GetReal(c, vr, n, v));
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                        const fmi2Real v[]) {
-    if (g_state != 1) return fmi2Error;
-    const Direct *d = direct_of(c);
-    if (d != NULL) {
-        size_t k = 0;
-        while (k < n && vr[k] < d->n && d->kinds[vr[k]] == REAL_INPUT && isfinite(v[k])) k++;
-        if (k == n) {
-            for (k = 0; k < n; k++) d->values[vr[k]] = v[k];
-            return fmi2OK;
-        }
-    }
+    if (!ready()) return fmi2Error;
+    if (direct_set(c, vr, n, v)) return fmi2OK;
     thread_state();
     return status_of(inner.SetReal(c, vr, n, v));
 }
@@ -594,7 +431,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 /* Forward a function returning fmi2Status. */
 #define FORWARD(name, params, args)                                                           \
     fmi2Status fmi2##name params {                                                            \
-        if (g_state != 1) return fmi2Error;                                                   \
+        if (!ready()) return fmi2Error;                                                       \
         thread_state();                                                                       \
         return status_of(inner.name args);                                                    \
     }
