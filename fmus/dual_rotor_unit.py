@@ -7,10 +7,13 @@ disk. The unit advances :class:`rotor_fe.transient.DualRotorStepper` by
 (the three AMB sensor locations, the four disks and both ends of the inter-shaft
 bearing) and the two rotor angles at ``t + h``.
 
-AMB coupling (parameter ``amb_coupling``): ``"force"`` applies the AMB force inputs
-``fx_amb*``, ``fy_amb*`` as given (any AMB unit); ``"jacobian"`` applies the AMBs' and
-the controller's interface laws at the rotor's own state, the AMB stiffness implicitly
-(:mod:`fmus.interface_coupling`), which keeps a Jacobi master stable and accurate.
+AMB coupling (parameter ``amb_coupling``): ``"jacobian"`` (the default) applies the
+AMBs' and the controller's interface laws at the rotor's own state, the AMB stiffness
+implicitly (:mod:`fmus.interface_coupling`), which keeps a Jacobi master stable and gives
+the Gauss-Seidel answer under both; ``"force"`` applies the AMB force inputs ``fx_amb*``,
+``fy_amb*`` as given (any AMB unit, no laws). A ``"jacobian"`` rotor whose law inputs
+are all still 0 while a force input is not (the forces connected, the laws not) fails
+the step with one line instead of running without AMB forces.
 
 The speeds given over a step are taken as the speeds at its end (the stepper
 integrates the angle by the trapezoid), so a run-up lags its ramp by one step.
@@ -103,8 +106,8 @@ def _ports() -> tuple[Port, ...]:
         parameter("speed_tolerance", "rad/s",
                   "speed change that rebuilds the Newmark operator (0 = any)", 0.0),
         parameter("amb_coupling", "1", "AMB coupling: force (the fx/fy inputs as given) or "
-                  "jacobian (the AMB and controller laws at the rotor's state)", "force",
-                  "String"),
+                  "jacobian (the AMB and controller laws at the rotor's state: stable and "
+                  "equal under Jacobi and Gauss-Seidel masters)", "jacobian", "String"),
         parameter("compiled", "1", "the compiled kernels (false: the Python reference "
                   "path, the same numbers)", True, "Boolean"),
     ]
@@ -139,6 +142,7 @@ class DualRotorUnit(CoSimUnit):
         self._step_s = math.nan
         self.coupling = InterfaceCoupling(self)
         self._jacobian = False
+        self._laws_seen = True  # a jacobian rotor has seen a non-zero AMB law input
         self._compiled = True
 
     def _model(self, resources_dir: str | None) -> RotorModel:
@@ -177,6 +181,7 @@ class DualRotorUnit(CoSimUnit):
             raise UnitParameterError(f"DualRotor: parameter amb_coupling must be 'force' or "
                                      f"'jacobian', got {coupling!r}")
         self._jacobian = coupling == "jacobian"
+        self._laws_seen = not self._jacobian
         self._compiled = bool(self.get("compiled"))
         self.coupling.compiled = self._compiled
         self._nodes = probe_nodes(rotor)
@@ -236,6 +241,8 @@ class DualRotorUnit(CoSimUnit):
             raise UnitParameterError(
                 f"DualRotor: communication step changed from {self._step_s!r} to {step_s!r} s; "
                 "this unit needs a fixed step")
+        if not self._laws_seen:
+            self._check_laws()
         if self._compiled:
             self._step_compiled()
             return
@@ -262,6 +269,17 @@ class DualRotorUnit(CoSimUnit):
             out = stepper.advance(self._forces, wi, wo, external)
         real[self._out] = out
         real[self._vr_angles[0]], real[self._vr_angles[1]] = stepper.angles_rad
+
+    def _check_laws(self) -> None:
+        """Refuse a step with the force inputs set but the AMB laws not (jacobian)."""
+        if not self.coupling.laws_are_zero():
+            self._laws_seen = True
+        elif self.real[self._in_forces].any():
+            raise UnitParameterError(
+                "DualRotor: amb_coupling = 'jacobian' applies the AMBs' interface laws, but "
+                "their inputs (fx0_amb1, dfx_dx_amb1, dfx_dix_amb1, ...) are all 0 while the "
+                "force inputs fx_amb*/fy_amb* are not: connect the AMBs' law outputs to them "
+                "(scenarios/systems/conventional_msds.toml) or set amb_coupling = 'force'")
 
     def _step_compiled(self) -> None:
         """:meth:`do_step` through :func:`fmus.rotor_unit_kernel.rotor_unit_step`."""

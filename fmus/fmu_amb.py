@@ -29,11 +29,14 @@ class AMB(slave.UnitSlave):
     model_text = (
         "One eight-pole radial active magnetic bearing: the force on the rotor from the "
         "nonlinear magnetic circuit method (leakage, fringing, iron saturation, eccentric "
-        "rotor) or from the linearised law, parameter model = \"nmcm\" | \"linear\". "
+        "rotor), from the linearised law or from the FEM force table, parameter model = "
+        "\"nmcm\" | \"linear\" | \"fem-map\". "
         "Memoryless: the outputs follow the inputs of the step. Inputs: journal position x, "
         "y (m) and control currents i_x, i_y (A). Outputs: force fx, fy (N), the four pole "
         "pairs' coil currents (A) and gap flux densities (T); calculated parameters: the "
         "current and displacement stiffness k_i (N/A) and k_s (N/m) at the centre. The "
         "bearing data of the shipped model file are the parameter defaults. Runs Python "
-        "code: needs Python 3.11 with numpy, scipy and numba at run time."
+        "code. The kernels are compiled ahead of time: needs Python 3.11 with numpy at run "
+        "time, and scipy for model = \"fem-map\" (environment variables MSDS_FMU_PYTHON and "
+        "MSDS_FMU_PACKAGES point it at another Python 3.11 and package folder)."
     )

@@ -33,6 +33,7 @@ class Controller(slave.UnitSlave):
         "with the current held between samples. Inputs: the six measured journal "
         "displacements x, y at AMB 1-3 (m). Outputs: the six control currents (A). "
         "Parameters: gains, derivative filter, sensor and amplifier gains, current limit, "
-        "sample time. Runs Python code: needs Python 3.11 with numpy, scipy and numba at "
-        "run time."
+        "sample time. Runs Python code. The kernels are compiled ahead of time: needs "
+        "Python 3.11 with numpy at run time (environment variables MSDS_FMU_PYTHON and "
+        "MSDS_FMU_PACKAGES point it at another Python 3.11 and package folder)."
     )

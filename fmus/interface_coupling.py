@@ -136,6 +136,12 @@ class InterfaceCoupling:
         self._current_idx = np.vstack([self._current, self._sampled, self._bias, self._gain])
         self._force_idx = np.vstack([self._f0, self._kx, self._ki])
 
+    def laws_are_zero(self) -> bool:
+        """Whether every AMB law input (f0, k_x, k_i of every axis) is 0: never connected,
+        or an AMB without bias at its centre."""
+        real = self._real
+        return not (real[self._f0].any() or real[self._kx].any() or real[self._ki].any())
+
     def take_nominal_stiffness(self) -> np.ndarray:
         """Store the AMBs' present displacement stiffness as the implicit one (N/m)."""
         np.take(self._real, self._kx, out=self.nominal_stiffness_n_m)

@@ -54,6 +54,20 @@ class KernelExportError(RuntimeError):
     """The kernels could not be compiled ahead of time (no C compiler, numba error)."""
 
 
+def _link_command() -> str:
+    """This Python's command linking an extension module, without its run paths.
+
+    A Python built with ``LDFLAGS=-Wl,-rpath,...`` (pyenv) records that run path in every
+    extension it links; the kernels' module needs no library of its folder (not even
+    libpython), and the path names the builder's folders (issue 21).
+    """
+    import re
+    import sysconfig
+
+    command = str(sysconfig.get_config_var("LDSHARED") or "gcc -shared")
+    return " ".join(re.sub(r"\s*-Wl,(-rpath[,=]|-R)\S+", " ", command).split())
+
+
 def _host_env() -> dict[str, str]:
     """This process's environment without the variables that would let a child
     process import the project from elsewhere than the FMU's packages."""
@@ -69,7 +83,7 @@ def _export_key(packages: Path, name: str, script: Path) -> str:
 
     key = hashlib.sha256()
     key.update(f"{UNITS[name]}\0{VARIANTS.get(name)!r}\0{sys.version}\0"
-               f"{sysconfig.get_config_var('EXT_SUFFIX')}\0"
+               f"{sysconfig.get_config_var('EXT_SUFFIX')}\0{_link_command()}\0"
                f"numba {importlib.metadata.version('numba')}\0".encode())
     key.update(script.read_bytes())
     for path in sorted(p for p in packages.rglob("*") if p.is_file()
@@ -92,6 +106,7 @@ def _compile(packages: Path, name: str, script: Path, timeout_s: float) -> None:
     with tempfile.TemporaryDirectory(prefix="msds_aot_") as cache:
         env = _host_env()
         env["NUMBA_CACHE_DIR"] = cache
+        env["LDSHARED"] = _link_command()  # distutils links with it (no run path)
         try:
             done = subprocess.run([sys.executable, "-I", "-B", str(script), str(packages),
                                    UNITS[name], variants], cwd=cache, env=env,

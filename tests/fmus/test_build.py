@@ -92,6 +92,8 @@ _ALL_IN_ONE = textwrap.dedent("""
         vr = {v.name: v.valueReference for v in md.modelVariables}
         first = {c: [v.name for v in md.modelVariables if v.causality == c][0]
                  for c in ("input", "output")}
+        if "amb_coupling" in vr:  # a force input alone: the rotor applies it as given
+            fmu.setString([vr["amb_coupling"]], ["force"])
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
         fmu.setReal([vr[first["input"]]], [1e-5])
@@ -116,6 +118,8 @@ def test_fmus_with_different_module_sets_run_in_one_process(built_fmus, tmp_path
     assert sorted(result) == ["AMB", "Controller", "DualRotor"]
     for name, (inp, out, value) in result.items():  # the unit class, natively, agrees
         unit = UNITS[name]()
+        if name == "DualRotor":
+            unit.set("amb_coupling", "force")
         unit.set(inp, 1e-5)
         unit.initialise(0.0, None)
         unit.do_step(0.0, 1e-4)

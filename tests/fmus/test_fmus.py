@@ -76,7 +76,9 @@ def test_model_description_describes_every_variable(built_fmus, name):
     assert md.modelName == md.coSimulation.modelIdentifier == name
     assert md.author == "MSDS project" and md.license == "MIT"
     assert md.version == package_version()
-    assert "Python 3.11" in md.description and "numba" in md.description
+    # what a fresh process imports (tests/fmus/test_fmu_binaries.py): numpy, no numba
+    assert "needs Python 3.11 with numpy at run time" in md.description
+    assert "numba" not in md.description
     assert float(md.defaultExperiment.stepSize) == H
     assert md.coSimulation.canHandleVariableCommunicationStepSize == (name != "DualRotor")
 

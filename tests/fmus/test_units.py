@@ -30,6 +30,7 @@ def test_every_port_has_a_unit_a_description_and_a_unique_name(cls):
 def test_rotor_unit_is_the_stepper(reference_model, reference_system):
     """With held AMB forces and speeds, the unit reproduces DualRotorStepper bit for bit."""
     unit = DualRotorUnit()
+    unit.set("amb_coupling", "force")  # the forces as given, no interface laws
     unit.set("omega_inner", 200.0)
     unit.set("omega_outer", 240.0)
     unit.initialise(0.0, None)
@@ -152,3 +153,43 @@ def test_amb_unit_names_a_bad_geometry_parameter(reference_model):
     unit.set("air_gap_m", -0.002)
     with pytest.raises(UnitParameterError, match="air_gap_m must be finite and > 0"):
         unit.initialise(0.0, None)
+
+
+def test_rotor_coupling_default_is_jacobian_and_refuses_unconnected_laws():
+    """The default applies the interface laws; a step with a force input set but every
+    law input still 0 (the forces connected, the laws not) fails with one line."""
+    unit = DualRotorUnit()
+    assert unit.get("amb_coupling") == "jacobian"
+    unit.initialise(0.0, None)
+    unit.set("fx_amb1", 5.0)
+    with pytest.raises(UnitParameterError, match=r"amb_coupling = 'jacobian' applies the "
+                       r"AMBs' interface laws, but their inputs .* are all 0 while the force "
+                       r"inputs .* set amb_coupling = 'force'"):
+        unit.do_step(0.0, H)
+
+
+def _disk1_under(coupling: str, rotor_parameters: dict) -> np.ndarray:
+    """Disk 1 x, y over 0.1 s of a 100 N ramped load, linear AMB law, native units, the
+    rotor with only the given parameters (the system description's replaced)."""
+    from scenarios.runs.run import prepare, run_model
+    from tests.scenarios.scenario_builders import scenario_from
+
+    sc = scenario_from(amb_models=["linear"], stop_time_s=0.1, coupling=coupling,
+                       load={"force_n": 100.0, "ramp_time_s": 0.05},
+                       units={"rotor": {"fmu": "DualRotor", "role": "rotor",
+                                        "parameters": rotor_parameters}})
+    model, system = prepare(sc)
+    series = run_model(sc, "linear", "native", model, system)[0].series
+    return np.column_stack([series.channel("rotor.x_disk1"), series.channel("rotor.y_disk1")])
+
+
+def test_rotor_default_coupling_gives_the_gauss_seidel_answer_under_jacobi():
+    """Connected as the shipped system description connects it, the rotor with its default
+    parameters gives under a Jacobi master what Gauss-Seidel gives (within 1e-12 of the
+    range: the linear law's tangent is exact); the force coupling does not (above 1e-4)."""
+    default_gs = _disk1_under("gauss-seidel", {})
+    scale = np.ptp(default_gs, axis=0)
+    default_jacobi = _disk1_under("jacobi", {})
+    assert np.max(np.abs(default_jacobi - default_gs) / scale) <= 1e-12
+    force_jacobi = _disk1_under("jacobi", {"amb_coupling": "force"})
+    assert np.max(np.abs(force_jacobi - default_gs) / scale) > 1e-4
