@@ -20,6 +20,9 @@
  *                    threads each loop fmi2SetReal/fmi2GetReal of x on their own instance
  *                    (the binary's direct path) while the main thread instantiates and frees
  *                    20 more instances; each thread then steps once and prints its fx.
+ *   direct-cost      THREADS instances, then 10^6 fmi2SetReal + fmi2GetReal pairs of x on the
+ *                    first (the binary's direct path, no Python): prints "ns per pair NS"
+ *                    (benchmarks/bench_shim.py; the other instances lengthen the list).
  *   instantiate      one fmi2Instantiate (by the first copy) with the arguments of the environment variables
  *                    HOST_FMU_TYPE (0 = Model Exchange, 1 = co-simulation, default 1),
  *                    HOST_RESOURCES (the resource location; "-" = NULL; default the file URI
@@ -37,6 +40,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "fmi2Functions.h"
 
@@ -198,6 +202,30 @@ static int run_free_while_step(struct worker *workers, pthread_t *threads, int n
     return 0;
 }
 
+static int run_direct_cost(int n) {
+    fmi2Component c[64];
+    for (int k = 0; k < n; k++) {
+        c[k] = instantiate(k);
+        initialise(c[k], k);
+    }
+    const Binary *fmu = binary_of(0);
+    const long pairs = 1000000;
+    double sum = 0.0;
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (long j = 0; j < pairs; j++) {
+        double x = 1e-9 * (double)(j % 1000), back = 0.0;
+        check(fmu->set_real(c[0], &g_x_vr, 1, &x), "fmi2SetReal", 0);
+        check(fmu->get_real(c[0], &g_x_vr, 1, &back), "fmi2GetReal", 0);
+        sum += back;
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double ns = ((double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec));
+    printf("ns per pair %.2f (checksum %.6g)\n", ns / (double)pairs, sum);
+    for (int k = 0; k < n; k++) finish(c[k], k);
+    return 0;
+}
+
 static int run_instantiate(void) {
     const char *type = getenv("HOST_FMU_TYPE");
     const char *resources = getenv("HOST_RESOURCES");
@@ -288,8 +316,10 @@ int main(int argc, char **argv) {
     for (int k = 0; k < n; k++) workers[k] = (struct worker){k, NULL, 0.0, 0};
     if (strcmp(mode, "instantiate") == 0) return run_instantiate();
     if (strcmp(mode, "free-while-step") == 0) return run_free_while_step(workers, threads, n);
+    if (strcmp(mode, "direct-cost") == 0) return run_direct_cost(n);
     if (strcmp(mode, "concurrent") != 0) {
-        fprintf(stderr, "unknown MODE %s (concurrent, free-while-step, instantiate)\n", mode);
+        fprintf(stderr, "unknown MODE %s (concurrent, free-while-step, direct-cost, "
+                "instantiate)\n", mode);
         return 2;
     }
     pthread_barrier_init(&g_barrier, NULL, (unsigned)n);
