@@ -27,10 +27,11 @@
  * Locks (every FMU of the project in a process has its own copy of this binary):
  *   - the process lock (msds_fmi2_process_lock, in libmsds_fmi2_process.so beside this
  *     binary, loaded RTLD_GLOBAL so that every copy finds the first one loaded) serialises
- *     the start of Python and every instantiation by pythonfmu, across all copies; g_state,
- *     g_message, g_own_interpreter, `py` and `inner` are written only under it, and
- *     g_state (0 = not started, 1 = ready, -1 = failed) is published last with a release
- *     store: a thread that reads 1 with an acquire load may use the others without a lock;
+ *     every fmi2Instantiate (its checks, the start of Python, pythonfmu's instantiation)
+ *     across all copies; g_request, g_state, g_message, g_own_interpreter, `py` and
+ *     `inner` are written only under it, and g_state (0 = not started, 1 = ready,
+ *     -1 = failed) is published last with a release store: a thread that reads 1 with an
+ *     acquire load may use the others without a lock;
  *   - g_direct_lock guards the direct-value list and its nodes: it is held while a node is
  *     looked up and its values copied, and while one is added or unlinked and freed.
  *
@@ -86,6 +87,8 @@ static pthread_mutex_t *g_process_lock;
 static pthread_once_t g_process_lock_once = PTHREAD_ONCE_INIT;
 static atomic_int g_state;
 static int g_own_interpreter;        /* 1 if this copy started Python */
+static struct runtime g_request;     /* the record of the instantiation under way
+                                        (~70 kB: not on a host thread's stack) */
 static char g_message[MSG_LEN];      /* why the start failed */
 static __thread int t_thread_state;  /* this host thread has a Python thread state */
 
@@ -194,13 +197,13 @@ static int load_inner(char *why, size_t size) {
 }
 
 /* Start Python and load pythonfmu's binary, once per copy; with the process lock held.
- * 1 on success, else g_message says why (and every later call fails the same way). */
-static int start_locked(const struct runtime *recorded, const char *resources) {
+ * rt: the record read for this request (relocated here). 1 on success, else g_message says
+ * why (and every later call fails the same way). */
+static int start_locked(struct runtime *rt, const char *resources) {
     int state = atomic_load_explicit(&g_state, memory_order_relaxed);
     if (state != 0) return state == 1;
-    struct runtime rt = *recorded;
-    int ok = runtime_relocate(&rt, g_message, sizeof g_message) &&
-             python_start(&rt, resources, &g_own_interpreter, g_message, sizeof g_message) &&
+    int ok = runtime_relocate(rt, g_message, sizeof g_message) &&
+             python_start(rt, resources, &g_own_interpreter, g_message, sizeof g_message) &&
              load_inner(g_message, sizeof g_message);
     if (g_own_interpreter) t_thread_state = 1; /* python_start kept the main thread state */
     if (ok) atexit(release_at_exit);
@@ -380,14 +383,15 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean loggingOn) {
     const char *name = instanceName ? instanceName : "?";
     char resources[PATH_LEN], why[MSG_LEN];
-    struct runtime rt;
-    if (!check_request(fmuType, guid, resourceLocation, resources, &rt, why, sizeof why)) {
+    pthread_mutex_t *lock = process_lock();
+    pthread_mutex_lock(lock);
+    if (!check_request(fmuType, guid, resourceLocation, resources, &g_request, why,
+                       sizeof why)) {
+        pthread_mutex_unlock(lock);
         refuse(name, functions, "refused", why);
         return NULL;
     }
-    pthread_mutex_t *lock = process_lock();
-    pthread_mutex_lock(lock);
-    if (!start_locked(&rt, resources)) {
+    if (!start_locked(&g_request, resources)) {
         pthread_mutex_unlock(lock);
         refuse(name, functions, "cannot start", g_message);
         return NULL;
