@@ -63,32 +63,35 @@ def compiler_for(platform: str) -> str | None:
     return None
 
 
-def compile_shared_library(source: Path, out: Path, flags: Sequence[str],
+def compile_shared_library(source: Path | Sequence[Path], out: Path, flags: Sequence[str],
                            include: Sequence[Path] = (), libraries: Sequence[str] = (),
                            platform: str = "linux64") -> Path:
-    """``gcc -shared -fPIC FLAGS -I... -o OUT SOURCE LIBRARIES``; returns ``out``.
+    """``gcc -shared -fPIC FLAGS -I... -o OUT SOURCE... LIBRARIES``; returns ``out``.
 
-    The FMI 2.0 headers (:func:`fmi2_headers`) are always on the include path. With
-    ``platform="win64"`` the compiler is ``x86_64-w64-mingw32-gcc`` and ``-fPIC`` is
-    replaced by ``-static-libgcc`` (:data:`COMPILERS`).
+    ``source``: one C file or several (compiled into one library). The FMI 2.0 headers
+    (:func:`fmi2_headers`) are always on the include path. With ``platform="win64"`` the
+    compiler is ``x86_64-w64-mingw32-gcc`` and ``-fPIC`` is replaced by
+    ``-static-libgcc`` (:data:`COMPILERS`).
 
     Raises
     ------
     CompileError
         The compiler missing or failing (with its messages).
     """
+    sources = [Path(source)] if isinstance(source, (str, Path)) else [Path(s) for s in source]
+    names = ", ".join(s.name for s in sources)
     gcc, name = compiler_for(platform), COMPILERS[platform][0][0]
     if gcc is None:
-        raise CompileError(f"{name} not found on PATH: it compiles {source.name} into an "
-                           f"FMU binary{'' if platform == 'linux64' else f' for {platform}'}")
+        raise CompileError(f"{name} not found on PATH: it compiles {names} into an FMU "
+                           f"binary{'' if platform == 'linux64' else f' for {platform}'}")
     includes = [f"-I{folder}" for folder in (*include, fmi2_headers())]
     command = [gcc, "-shared", *COMPILERS[platform][1], *flags, *includes, "-o", str(out),
-               str(source), *libraries]
+               *(str(s) for s in sources), *libraries]
     try:
         done = subprocess.run(command, capture_output=True, text=True, check=False)
     except OSError as exc:
         raise CompileError(f"cannot run {name} ({gcc}): {exc}") from None
     if done.returncode != 0:
-        raise CompileError(f"{name} failed on {source.name} (exit status {done.returncode}): "
+        raise CompileError(f"{name} failed on {names} (exit status {done.returncode}): "
                            f"{done.stderr.strip()}")
     return out
