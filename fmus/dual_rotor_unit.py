@@ -29,11 +29,17 @@ import math
 
 import numpy as np
 
-from fmus.interface_coupling import InterfaceCoupling, coupling_ports
+from fmus.interface_coupling import LAWS_CONNECTED, LAWS_MISSING, InterfaceCoupling, coupling_ports
 from fmus.model_data.records import reference_model_file
 from fmus.model_data.rotor_section import load_rotor
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
-from fmus.rotor_unit_kernel import OK, STATUS_TEXT, rotor_unit_start, rotor_unit_step
+from fmus.rotor_unit_kernel import (
+    LAWS_NOT_CONNECTED,
+    OK,
+    STATUS_TEXT,
+    rotor_unit_start,
+    rotor_unit_step,
+)
 from rotor_fe.assembly import RotorSystem, assemble
 from rotor_fe.newmark import DEFAULT_BETA, DEFAULT_GAMMA
 from rotor_fe.parameters import RotorModel, Unbalance
@@ -237,7 +243,8 @@ class DualRotorUnit(CoSimUnit):
         stepper, coupling = self.stepper, self.coupling
         assert stepper is not None
         a = stepper.kernel_arrays()
-        self._counters = np.array([stepper.step_count], dtype=np.int64)
+        #: [Newmark steps, 1 once an AMB law input was seen (jacobian)]
+        self._counters = np.array([stepper.step_count, 0], dtype=np.int64)
         scalars = np.array([self._vr_wi, self._vr_wo, self._vr_load, *self._vr_angles],
                            dtype=np.intp)
         return (self.real, scalars, self._in_forces, self._out, self._jacobian,
@@ -260,7 +267,7 @@ class DualRotorUnit(CoSimUnit):
             raise UnitParameterError(
                 f"DualRotor: communication step changed from {self._step_s!r} to {step_s!r} s; "
                 "this unit needs a fixed step")
-        if not self._laws_seen:
+        if not self._laws_seen and not self._compiled:  # compiled: in the kernel
             self._check_laws()
         if self._compiled:
             self._step_compiled()
@@ -291,18 +298,17 @@ class DualRotorUnit(CoSimUnit):
 
     def _check_laws(self) -> None:
         """Refuse a step with the force inputs set but the AMB laws not (jacobian)."""
-        if not self.coupling.laws_are_zero():
+        laws = self.coupling.laws_status(self._in_forces)
+        if laws == LAWS_CONNECTED:
             self._laws_seen = True
-        elif self.real[self._in_forces].any():
-            raise UnitParameterError(
-                "DualRotor: amb_coupling = 'jacobian' applies the AMBs' interface laws, but "
-                "their inputs (fx0_amb1, dfx_dx_amb1, dfx_dix_amb1, ...) are all 0 while the "
-                "force inputs fx_amb*/fy_amb* are not: connect the AMBs' law outputs to them "
-                "(scenarios/systems/conventional_msds.toml) or set amb_coupling = 'force'")
+        elif laws == LAWS_MISSING:
+            raise UnitParameterError(f"DualRotor: {STATUS_TEXT[LAWS_NOT_CONNECTED]}")
 
     def _step_compiled(self) -> None:
         """:meth:`do_step` through :func:`fmus.rotor_unit_kernel.rotor_unit_step`."""
         status = rotor_unit_step(*self._kernel_args)
+        if status == LAWS_NOT_CONNECTED:
+            raise UnitParameterError(f"DualRotor: {STATUS_TEXT[status]}")
         if status != OK:
             raise ValueError(f"speeds must be finite, got omega_inner="
                              f"{float(self.real[self._vr_wi])!r}, omega_outer="

@@ -40,8 +40,8 @@ from numpy.typing import NDArray
 from fmus.ports import CoSimUnit, Port, input_
 from kernels.compiled_kernel import kernel
 
-__all__ = ["AMB_AXES", "InterfaceCoupling", "affine_forces", "coupling_ports",
-           "predicted_currents"]
+__all__ = ["AMB_AXES", "LAWS_CONNECTED", "LAWS_MISSING", "NOTHING_SET", "InterfaceCoupling",
+           "affine_forces", "coupling_ports", "law_inputs_status", "predicted_currents"]
 
 #: AMB axes in the order of the rotor's AMB forces (and of the controller's axes).
 AMB_AXES = ("x_amb1", "y_amb1", "x_amb2", "y_amb2", "x_amb3", "y_amb3")
@@ -93,6 +93,27 @@ def predicted_currents(values: NDArray[np.float64], x_now: NDArray[np.float64],
             out[k] = min(max(predicted, -limit), limit)
 
 
+#: :func:`law_inputs_status`: a law input is not 0 / nothing set yet / forces but no laws.
+LAWS_CONNECTED, NOTHING_SET, LAWS_MISSING = 0, 1, 2
+
+
+@kernel
+def law_inputs_status(values: NDArray[np.float64], idx: NDArray[np.intp],
+                      force_vr: NDArray[np.intp]) -> int:
+    """Whether the AMBs' laws are connected: :data:`LAWS_CONNECTED` if a law input (f0,
+    k_x, k_i of any axis; ``idx`` rows) is not 0, else :data:`LAWS_MISSING` if a force
+    input ``values[force_vr]`` is not 0 (the forces connected, the laws not), else
+    :data:`NOTHING_SET`."""
+    for r in range(idx.shape[0]):
+        for k in range(idx.shape[1]):
+            if values[idx[r, k]] != 0.0:
+                return LAWS_CONNECTED
+    for k in range(force_vr.size):
+        if values[force_vr[k]] != 0.0:
+            return LAWS_MISSING
+    return NOTHING_SET
+
+
 @kernel
 def affine_forces(values: NDArray[np.float64], x_now: NDArray[np.float64], idx: NDArray[np.intp],
             nominal: NDArray[np.float64], currents: NDArray[np.float64],
@@ -136,11 +157,10 @@ class InterfaceCoupling:
         self._current_idx = np.vstack([self._current, self._sampled, self._bias, self._gain])
         self._force_idx = np.vstack([self._f0, self._kx, self._ki])
 
-    def laws_are_zero(self) -> bool:
-        """Whether every AMB law input (f0, k_x, k_i of every axis) is 0: never connected,
-        or an AMB without bias at its centre."""
-        real = self._real
-        return not (real[self._f0].any() or real[self._kx].any() or real[self._ki].any())
+    def laws_status(self, force_vr: np.ndarray) -> int:
+        """:func:`law_inputs_status` of the unit's values (the Python source: the
+        reference path)."""
+        return int(law_inputs_status.py_func(self._real, self._force_idx, force_vr))
 
     def take_nominal_stiffness(self) -> np.ndarray:
         """Store the AMBs' present displacement stiffness as the implicit one (N/m)."""

@@ -16,7 +16,13 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from fmus.interface_coupling import affine_forces, predicted_currents
+from fmus.interface_coupling import (
+    LAWS_CONNECTED,
+    LAWS_MISSING,
+    affine_forces,
+    law_inputs_status,
+    predicted_currents,
+)
 from kernels.compiled_kernel import kernel
 from rotor_fe.newmark_lu import (
     FACTORISATIONS,
@@ -27,16 +33,22 @@ from rotor_fe.newmark_lu import (
 )
 from rotor_fe.step_kernel import advance_step, unbalance_force
 
-__all__ = ["BAD_NEWMARK", "BAD_START", "NON_FINITE_SPEED", "OK", "STATUS_TEXT", "rotor_unit_start",
-           "rotor_unit_step"]
+__all__ = ["BAD_NEWMARK", "BAD_START", "LAWS_NOT_CONNECTED", "NON_FINITE_SPEED", "OK",
+           "STATUS_TEXT", "rotor_unit_start", "rotor_unit_step"]
 
-OK, NON_FINITE_SPEED, BAD_START, BAD_NEWMARK = 0, 1, 2, 3
+OK, NON_FINITE_SPEED, BAD_START, BAD_NEWMARK, LAWS_NOT_CONNECTED = 0, 1, 2, 3, 4
 #: What a status other than OK means (the unit's error message).
 STATUS_TEXT = {NON_FINITE_SPEED: "speeds must be finite",
                BAD_START: "the start speeds and the implicit AMB stiffness must be finite, "
                           "speed_tolerance >= 0",
                BAD_NEWMARK: "parameters newmark_gamma, newmark_beta: gamma must be >= 0.5 and "
-                            "beta >= (gamma + 1/2)^2 / 4, h > 0"}
+                            "beta >= (gamma + 1/2)^2 / 4, h > 0",
+               LAWS_NOT_CONNECTED: (
+                   "amb_coupling = 'jacobian' applies the AMBs' interface laws, but their "
+                   "inputs (fx0_amb1, dfx_dx_amb1, dfx_dix_amb1, ...) are all 0 while the "
+                   "force inputs fx_amb*/fy_amb* are not: connect the AMBs' law outputs to "
+                   "them (scenarios/systems/conventional_msds.toml) or set amb_coupling = "
+                   "'force'")}
 _MATS_K = 4
 
 
@@ -96,6 +108,7 @@ def rotor_unit_start(values: NDArray[np.float64], scalars_vr: NDArray[np.intp],
     held[:] = 0.0
     work[:] = 0.0
     counters[0] = 0
+    counters[1] = 0
     return OK
 
 
@@ -121,12 +134,20 @@ def rotor_unit_step(values: NDArray[np.float64], scalars_vr: NDArray[np.intp],
     ``scalars_vr``: value references of omega_inner, omega_outer, load_force,
     angle_inner, angle_outer; ``counters[0]``: the Newmark step count (updated);
     ``mats, index, op_state``: the factorised Newmark operator
-    (:mod:`rotor_fe.newmark_lu`); ``held``: the forces held over the last step
+    (:mod:`rotor_fe.newmark_lu`); ``counters[1]``: 1 once an AMB law input was not 0
+    (jacobian coupling; :data:`LAWS_NOT_CONNECTED` while only forces are set);
+    ``held``: the forces held over the last step
     (:func:`rotor_fe.step_kernel.advance_step`); ``load_direction``: (cos, sin).
     """
     wi, wo = values[scalars_vr[0]], values[scalars_vr[1]]
     if not (math.isfinite(wi) and math.isfinite(wo)):
         return NON_FINITE_SPEED
+    if jacobian and counters[1] == 0:  # until a law input is seen: connected at all?
+        laws = law_inputs_status(values, force_idx, force_vr)
+        if laws == LAWS_CONNECTED:
+            counters[1] = 1
+        elif laws == LAWS_MISSING:
+            return LAWS_NOT_CONNECTED
     for k in range(force_vr.size):
         forces[k] = values[force_vr[k]]
     load = values[scalars_vr[2]]

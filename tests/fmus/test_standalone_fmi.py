@@ -135,6 +135,20 @@ def test_newmark_parameters_out_of_the_stable_family_are_refused(standalone_fmus
     fmu.freeInstance()
 
 
+def test_a_jacobian_rotor_with_forces_but_no_laws_is_refused(standalone_fmus, raw_fmu):
+    from fmpy.fmi1 import FMICallException
+
+    open_, messages = raw_fmu
+    fmu, md, callbacks, folder = open_(standalone_fmus["DualRotor"])
+    _start(fmu, md, callbacks, folder, reals=[("fx_amb1", 5.0)])  # default: jacobian
+    fmu.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.0, H)
+    assert len(_errors(messages)) == 1
+    assert "amb_coupling = 'jacobian' applies the AMBs' interface laws" in _errors(messages)[0]
+    fmu.freeInstance()
+
+
 def test_a_configuration_that_was_not_built_lists_the_built_ones(standalone_fmus, raw_fmu):
     from fmpy.fmi1 import FMICallException
 
@@ -174,7 +188,10 @@ def _outputs(path, start, stop=0.01, step=H):
 
 @pytest.mark.parametrize(("name", "start"), [
     ("DualRotor", {"omega_inner": 300.0, "omega_outer": 360.0, "fx_amb1": 5.0,
-                   "load_force": 20.0}),
+                   "load_force": 20.0, "amb_coupling": "force"}),
+    ("DualRotor", {"omega_inner": 300.0, "omega_outer": 360.0, "fx0_amb1": 5.0,
+                   "dfx_dx_amb1": 1e5, "dfx_dix_amb1": 90.0, "i_limit": 3.0,
+                   "i_next0_x_amb1": 0.1, "di_next_dx_x_amb1": -2e3}),
     ("DualRotor", {"omega_inner": 300.0, "omega_outer": 360.0, "newmark_gamma": 0.6,
                    "newmark_beta": 0.3025, "substeps": 2, "speed_tolerance": 1.0}),
     ("DualRotor", {"omega_inner": 300.0, "amb_coupling": "force", "fx_amb2": 1.0}),

@@ -158,11 +158,13 @@ def test_amb_unit_names_a_bad_geometry_parameter(reference_model):
         unit.initialise(0.0, None)
 
 
-def test_rotor_coupling_default_is_jacobian_and_refuses_unconnected_laws():
+@pytest.mark.parametrize("compiled", [True, False])  # the kernel's rule, its Python source
+def test_rotor_coupling_default_is_jacobian_and_refuses_unconnected_laws(compiled):
     """The default applies the interface laws; a step with a force input set but every
     law input still 0 (the forces connected, the laws not) fails with one line."""
     unit = DualRotorUnit()
     assert unit.get("amb_coupling") == "jacobian"
+    unit.set("compiled", compiled)
     unit.initialise(0.0, None)
     unit.set("fx_amb1", 5.0)
     with pytest.raises(UnitParameterError, match=r"amb_coupling = 'jacobian' applies the "
