@@ -13,7 +13,7 @@ for ``stop_time_s`` (default 0.5 s), ``repeats`` times (default 3), medians:
   Python, the arithmetic of the project before its kernels were compiled), stepped by
   the master unit by unit;
 * ``compiled native``: the compiled kernels in the master's compiled loop
-  (:mod:`scenarios.cosim.native_loop`);
+  (:mod:`scenarios.cosim.master.native_loop`);
 * ``reference FMU`` / ``compiled FMU``: the same units as FMUs through fmpy;
 * ``idle FMUs``: FMUs with the units' variables and a step that does nothing
   (``benchmarks/idle_fmus.py``, built here): the FMI boundary alone (fmpy's calls, the
@@ -50,8 +50,8 @@ sys.path.insert(0, str(ROOT))
 
 from idle_fmus import build_idle_fmus  # noqa: E402
 
-from scenarios.cosim.master import CoSimulation  # noqa: E402
-from scenarios.cosim.system_description import unit_spec  # noqa: E402
+from scenarios.cosim.master.co_simulation import CoSimulation  # noqa: E402
+from scenarios.cosim.system.description import unit_spec  # noqa: E402
 from scenarios.runs.run import master_settings, prepare, run_model  # noqa: E402
 from scenarios.runs.scenario_file import load_scenario  # noqa: E402
 from scenarios.runs.units_setup import (  # noqa: E402

@@ -32,8 +32,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from scenarios.cosim.fmpy_ssp_engine import run_fmpy_ssp  # noqa: E402
-from scenarios.cosim.libcosim_engine import run_libcosim  # noqa: E402
+from scenarios.cosim.ssp.fmpy_engine import run_fmpy_ssp  # noqa: E402
+from scenarios.cosim.ssp.libcosim_engine import run_libcosim  # noqa: E402
 from scenarios.runs.run import prepare, run_model  # noqa: E402
 from scenarios.runs.scenario_file import load_scenario  # noqa: E402
 from scenarios.runs.ssp_export import export_ssp  # noqa: E402

@@ -9,7 +9,7 @@ Two servers, each in its own process (as in a real set-up, no shared interpreter
 * ``echo``: a bare Python UDP echo of the 80-byte datagram, the floor of the kernel's
   loopback and Python's socket calls;
 * ``pid``: ``msds controller-server`` (the project's PID behind the protocol), driven
-  through :class:`scenarios.cosim.udp_controller.UDPControllerHandle` exactly as the
+  through :class:`scenarios.cosim.udp.controller_handle.UDPControllerHandle` exactly as the
   master drives it: one ``do_step`` per round trip, the figure is the wall time of the
   call (encode, send, wait, decode, the server's PID sample).
 
@@ -31,11 +31,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from scenarios.cosim.udp_controller import (  # noqa: E402
+from scenarios.cosim.udp.controller_handle import (  # noqa: E402
     UDPControllerHandle,
     UDPControllerSettings,
 )
-from scenarios.cosim.udp_link import DATAGRAM_BYTES  # noqa: E402
+from scenarios.cosim.udp.link import DATAGRAM_BYTES  # noqa: E402
 
 WARM_UP = 500
 QUANTILES = (0.5, 0.9, 0.99, 0.999, 1.0)

@@ -3,9 +3,11 @@
 Compile tooling (``kernels``) <- physics (``rotor_fe``, ``amb_nmcm``, ``controller``)
 <- units (``fmus``) <- ``scenarios``,
 and inside ``scenarios`` the sub-packages in the order cosim <- analysis <- runs <-
-sweeps <- studies <- cli. Every ``import`` counts, also inside functions and under
-``TYPE_CHECKING``: a lazy import is still a dependency. The imports are parsed with
-:mod:`ast` (nothing is imported), so this test cannot be fooled by import order.
+sweeps <- studies <- cli; inside ``cosim`` its role sub-packages in the order realtime <-
+handles <- fmi <- udp <- system <- master <- ssp. Every ``import`` counts, also inside
+functions and under ``TYPE_CHECKING``: a lazy import is still a dependency. The imports
+are parsed with :mod:`ast` (nothing is imported), so this test cannot be fooled by import
+order.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ PHYSICS = ("rotor_fe", "amb_nmcm", "controller")
 PACKAGES = (TOOLING, *PHYSICS, "fmus", "scenarios")
 #: scenarios' sub-packages, lowest first: each may import only those before it.
 SCENARIO_LAYERS = ("cosim", "analysis", "runs", "sweeps", "studies", "cli")
+#: cosim's role sub-packages, lowest first: each may import only those before it.
+COSIM_LAYERS = ("realtime", "handles", "fmi", "udp", "system", "master", "ssp")
 
 
 def _module_name(path: Path) -> str:
@@ -70,22 +74,25 @@ def _imports(name: str, path: Path) -> set[str]:
 GRAPH = {name: _imports(name, path) for name, path in MODULES.items()}
 
 
-def _layer(module: str) -> tuple[int, int]:
-    """(package rank, scenario sub-package rank) of a module."""
-    top = module.split(".")[0]
+def _layer(module: str) -> tuple[int, int, int]:
+    """(package rank, scenario sub-package rank, cosim sub-package rank) of a module."""
+    parts = module.split(".")
+    top = parts[0]
     if top == TOOLING:
-        return -1, 0
+        return -1, 0, 0
     if top in PHYSICS:
-        return 0, 0
+        return 0, 0, 0
     if top == "fmus":
-        return 1, 0
-    sub = module.split(".")[1] if module.count(".") else ""
-    return 2, SCENARIO_LAYERS.index(sub) + 1 if sub in SCENARIO_LAYERS else 0
+        return 1, 0, 0
+    sub = parts[1] if len(parts) > 1 else ""
+    rank = SCENARIO_LAYERS.index(sub) + 1 if sub in SCENARIO_LAYERS else 0
+    role = parts[2] if sub == "cosim" and len(parts) > 2 else ""
+    return 2, rank, COSIM_LAYERS.index(role) + 1 if role in COSIM_LAYERS else 0
 
 
 def test_the_parser_sees_the_project():
     assert len(MODULES) > 70
-    assert "scenarios.cosim.master" in GRAPH["scenarios.runs.run"]
+    assert "scenarios.cosim.master.co_simulation" in GRAPH["scenarios.runs.run"]
     assert "fmus.ports" in GRAPH["fmus.slave"]
 
 
@@ -118,6 +125,18 @@ def test_every_scenarios_module_is_in_a_role_sub_package():
     loose = [m for m in MODULES if m.startswith("scenarios.")
              and m.split(".")[1] not in SCENARIO_LAYERS]
     assert loose == []
+
+
+def test_every_cosim_module_is_in_a_role_sub_package():
+    loose = [m for m in MODULES if m.startswith("scenarios.cosim.")
+             and m.split(".")[2] not in COSIM_LAYERS]
+    assert loose == []
+
+
+def test_the_layer_ranks_order_cosim_roles_inside_cosim():
+    assert _layer("scenarios.cosim.udp.link") < _layer("scenarios.cosim.master.co_simulation")
+    assert _layer("scenarios.cosim.ssp.package") < _layer("scenarios.analysis.run_analysis")
+    assert _layer("scenarios.cosim") < _layer("scenarios.cosim.realtime.pacer")
 
 
 def test_scenario_sub_packages_import_downward_only():

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from scenarios.analysis.figure_canvas import new_figure, save_png
-from scenarios.cosim.realtime import RealTimeReport
+from scenarios.cosim.realtime.pacer import RealTimeReport
 
 __all__ = ["FIGURE_NAME", "plot_realtime_latency"]
 
@@ -38,7 +38,7 @@ def plot_realtime_latency(computation_ns: np.ndarray, lateness_ns: np.ndarray,
     computation_ns, lateness_ns : ndarray
         Per paced step (the first after the set-up first): the computation time and
         the lateness against the deadline (ns), as recorded by
-        :class:`~scenarios.cosim.realtime.RealTimePacer`.
+        :class:`~scenarios.cosim.realtime.pacer.RealTimePacer`.
     report : RealTimeReport
         The run's counts (title).
     path : path

@@ -17,7 +17,7 @@ from scenarios.analysis.steady_state import (
     fit_components_of,
     judge_steady_state,
 )
-from scenarios.cosim.recorder import TimeSeries
+from scenarios.cosim.master.recorder import TimeSeries
 
 __all__ = ["ProbeResponse", "RunAnalysis", "analyse_run"]
 

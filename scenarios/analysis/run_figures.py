@@ -31,7 +31,7 @@ from scenarios.analysis.steady_state import (
     amplitude_spectrum,
     fit_components,
 )
-from scenarios.cosim.recorder import TimeSeries
+from scenarios.cosim.master.recorder import TimeSeries
 
 __all__ = [
     "plot_current", "plot_force_current", "plot_orbits", "plot_spectrum", "plot_time_history",

@@ -52,7 +52,7 @@ import numpy as np
 from scipy.signal import get_window
 
 from scenarios.analysis.harmonics import combination_frequencies, fit_harmonics
-from scenarios.cosim.recorder import TimeSeries
+from scenarios.cosim.master.recorder import TimeSeries
 
 __all__ = [
     "AMB_LABELS", "PROBES", "Component", "ComponentFit", "SteadyState", "SteadyStateSettings",

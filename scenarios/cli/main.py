@@ -225,7 +225,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def _print_realtime_and_links(summary: dict) -> None:
     """The real-time and UDP-link lines of a run's summary, if it has them."""
-    from scenarios.cosim.realtime import RealTimeReport
+    from scenarios.cosim.realtime.pacer import RealTimeReport
 
     rt = summary.get("realtime")
     if rt:
@@ -245,13 +245,13 @@ def _print_realtime_and_links(summary: dict) -> None:
 def _controller_server(args: argparse.Namespace) -> int:
     import signal
 
-    from scenarios.runs.controller_server import (
+    from scenarios.cosim.udp.controller_server import (
         ControllerResponder,
         ControllerServer,
         ServerSettings,
-        server_parameters,
     )
     from scenarios.runs.scenario_file import load_scenario
+    from scenarios.runs.units_setup import server_parameters
 
     scenario = load_scenario(args.scenario)
     values = server_parameters(scenario)
@@ -279,7 +279,7 @@ def _controller_server(args: argparse.Namespace) -> int:
 
 
 def _export_ssp(args: argparse.Namespace) -> int:
-    from scenarios.cosim.engine_runs import read_ssp_info
+    from scenarios.cosim.ssp.engine_runs import read_ssp_info
     from scenarios.runs.scenario_file import load_scenario
     from scenarios.runs.ssp_export import export_ssp
 
@@ -339,7 +339,7 @@ def _build(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``msds`` console command."""
     from fmus.build import FMUBuildError
-    from scenarios.cosim.unit_handles import UnitCallError
+    from scenarios.cosim.handles.unit_handle import UnitCallError
 
     args = _parser().parse_args(argv)
     from scenarios.cli.fem_commands import fem_command

@@ -1,12 +1,13 @@
 """Stopping a run on SIGINT or SIGTERM at the next step, keeping what it computed.
 
-:class:`StopRequest` is handed down to the runs (``run_scenario`` -> ``simulate``);
-each running master registers its :meth:`~scenarios.cosim.master.CoSimulation.request_stop`
-with it. :meth:`StopRequest.handling_signals` installs handlers for SIGINT and SIGTERM
-for the duration of a command (main thread only) and restores the previous ones: a
-signal then asks the running master to stop after the present step (verdict
-``interrupted``), the runs still to come are not started, and the command exits with
-128 + the signal number (130 for SIGINT, 143 for SIGTERM).
+:class:`StopRequest` is handed down to the runs (``run_scenario`` -> ``simulate``); each
+running master registers its
+:meth:`~scenarios.cosim.master.co_simulation.CoSimulation.request_stop` with it.
+:meth:`StopRequest.handling_signals` installs handlers for SIGINT and SIGTERM for the
+duration of a command (main thread only) and restores the previous ones: a signal then
+asks the running master to stop after the present step (verdict ``interrupted``), the
+runs still to come are not started, and the command exits with 128 + the signal number
+(130 for SIGINT, 143 for SIGTERM).
 """
 
 from __future__ import annotations

@@ -38,10 +38,15 @@ from amb_nmcm.capacity import BearingCapacityCurves
 from fmus.model_data.model import MSDSModel, load_model
 from scenarios.analysis.iso14839 import vibration_zones
 from scenarios.analysis.run_analysis import RunAnalysis, analyse_run
-from scenarios.cosim.master import CoSimulation, MasterResult, MasterSettings
-from scenarios.cosim.realtime import RealTimePacer, RealTimeReport, RealTimeSettings, paused_gc
-from scenarios.cosim.system_description import SystemDescription, load_system
-from scenarios.cosim.udp_controller import UDPControllerHandle
+from scenarios.cosim.master.co_simulation import CoSimulation, MasterResult, MasterSettings
+from scenarios.cosim.realtime.pacer import (
+    RealTimePacer,
+    RealTimeReport,
+    RealTimeSettings,
+    paused_gc,
+)
+from scenarios.cosim.system.description import SystemDescription, load_system
+from scenarios.cosim.udp.controller_handle import UDPControllerHandle
 from scenarios.runs.interruption import StopRequest
 from scenarios.runs.machine_stability import machine_stability
 from scenarios.runs.results_folder import ResultsFolder
@@ -135,7 +140,7 @@ def simulate(scenario: Scenario, amb_model: str, backend: str, model: MSDSModel,
     Parameters
     ----------
     realtime : RealTimeSettings, optional
-        Pace the steps (:class:`~scenarios.cosim.realtime.RealTimePacer`); the cyclic
+        Pace the steps (:class:`~scenarios.cosim.realtime.pacer.RealTimePacer`); the cyclic
         garbage collector is paused for the run.
     stop : StopRequest, optional
         A stop request (a signal) ends the run after the present step, verdict

@@ -30,7 +30,7 @@ from typing import Any, Literal
 from amb_nmcm.parameters import MODELS
 from fmus.model_data.records import ModelFileError, build_record, read_toml
 from scenarios.analysis.steady_state import SteadyStateSettings
-from scenarios.cosim.system_description import UnitSpec, unit_spec
+from scenarios.cosim.system.description import UnitSpec, unit_spec
 
 __all__ = [
     "DEFAULT_SCENARIO_FILE",

@@ -1,6 +1,6 @@
 """A scenario's whole system as an SSP 1.0 package (``msds export-ssp``).
 
-The package (:mod:`scenarios.cosim.ssp_package`) holds, for one AMB model of the
+The package (:mod:`scenarios.cosim.ssp.package`) holds, for one AMB model of the
 scenario:
 
 * one component per unit of the system description (with the scenario's
@@ -34,7 +34,8 @@ from pathlib import Path
 from typing import Any
 
 from fmus.model_data.records import ModelFileError
-from scenarios.cosim.ssp_package import (
+from scenarios.cosim.handles.unit_handle import VariableInfo
+from scenarios.cosim.ssp.package import (
     SSPComponent,
     SSPConnection,
     SSPConnector,
@@ -45,12 +46,11 @@ from scenarios.cosim.ssp_package import (
     SSPUnit,
     write_ssp,
 )
-from scenarios.cosim.system_description import (
+from scenarios.cosim.system.description import (
     BASE_OPERATION_SIGNALS,
     SystemDescription,
     connection_pairs,
 )
-from scenarios.cosim.unit_handles import VariableInfo
 from scenarios.runs.run import master_settings, prepare
 from scenarios.runs.scenario_file import Scenario
 from scenarios.runs.units_setup import (

@@ -28,19 +28,20 @@ import numpy as np
 from fmus.amb_unit import AMBUnit, amb_parameter_values
 from fmus.controller_unit import ControllerUnit
 from fmus.dual_rotor_unit import DualRotorUnit, rotor_unbalance
-from fmus.model_data.model import MSDSModel
+from fmus.model_data.model import MSDSModel, load_model
 from fmus.model_data.records import ModelFileError
 from fmus.ports import CoSimUnit
-from scenarios.cosim.native_loop import operation_values
-from scenarios.cosim.system_description import SystemDescription, UnitSpec
-from scenarios.cosim.udp_controller import UDPControllerHandle
-from scenarios.cosim.unit_handles import FMUHandle, NativeHandle, UnitHandle, VariableInfo
+from scenarios.cosim.fmi.fmu_handle import FMUHandle
+from scenarios.cosim.handles.unit_handle import NativeHandle, UnitHandle, VariableInfo
+from scenarios.cosim.master.native_loop import operation_values
+from scenarios.cosim.system.description import SystemDescription, UnitSpec
+from scenarios.cosim.udp.controller_handle import UDPControllerHandle
 from scenarios.runs.scenario_file import INJECTION_AXES, InjectionSettings, Scenario
 
 __all__ = ["OperationSignalSettings", "build_needed_fmus", "check_fmu_files",
            "check_udp_addresses", "close_all", "fmu_variables", "open_units",
            "operation_signal_settings", "operation_signals", "role_parameters",
-           "start_speeds", "unit_fmus", "unit_parameter_values"]
+           "server_parameters", "start_speeds", "unit_fmus", "unit_parameter_values"]
 
 _NATIVE: dict[str, type[CoSimUnit]] = {
     "DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit,
@@ -80,6 +81,14 @@ def role_parameters(role: str, model: MSDSModel, scenario: Scenario,
             "sample_time": pid.sample_time_s,
         }
     return {}
+
+
+def server_parameters(scenario: Scenario) -> dict[str, Any]:
+    """The built-in Controller's parameters for ``scenario`` behind the UDP link
+    (:mod:`scenarios.cosim.udp.controller_server`; names of :class:`ControllerUnit`:
+    ``kp``, ``ki``, ``kd``, ..., ``sample_time`` in s)."""
+    model = load_model(scenario.model_path())
+    return role_parameters("controller", model, scenario, "nmcm")
 
 
 def controller_parameters(model: MSDSModel, scenario: Scenario) -> Any:
@@ -168,7 +177,7 @@ class OperationSignals:
     the injected sine d_<axis>(t) (m).
 
     Called as ``signals(t, out)``; :attr:`params` are the compiled
-    :func:`scenarios.cosim.native_loop.operation_values`'s, which both the master's
+    :func:`scenarios.cosim.master.native_loop.operation_values`'s, which both the master's
     loops evaluate.
     """
 

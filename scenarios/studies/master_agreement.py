@@ -67,7 +67,7 @@ def _with(scenario: Scenario, coupling: str, force: bool) -> Scenario:
     sim = dataclasses.replace(scenario.simulation, coupling=coupling)
     units = dict(scenario.units)
     if force:
-        from scenarios.cosim.system_description import UnitSpec
+        from scenarios.cosim.system.description import UnitSpec
 
         units["rotor"] = UnitSpec("rotor", "DualRotor", "rotor",
                                   parameters={"amb_coupling": "force"})

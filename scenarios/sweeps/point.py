@@ -89,7 +89,7 @@ def scenario_digest(scenario_file: str | Path) -> str:
     """
     from fmus.build import source_digest
     from fmus.model_data.records import model_files
-    from scenarios.cosim.system_description import DEFAULT_SYSTEM_FILE
+    from scenarios.cosim.system.description import DEFAULT_SYSTEM_FILE
 
     path = Path(scenario_file).resolve()
     scenario = load_scenario(path)

@@ -23,9 +23,9 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from scenarios.cosim.master import CoSimulation
-from scenarios.cosim.system_description import OPERATION_SIGNALS
-from scenarios.cosim.unit_handles import FMUHandle
+from scenarios.cosim.fmi.fmu_handle import FMUHandle
+from scenarios.cosim.master.co_simulation import CoSimulation
+from scenarios.cosim.system.description import OPERATION_SIGNALS
 from scenarios.runs.run import master_settings, prepare
 from scenarios.runs.units_setup import close_all, open_units, operation_signals
 from tests.scenarios.scenario_builders import scenario_from

@@ -44,7 +44,7 @@ def test_vibration_zones_of_a_run_take_the_radial_peak_of_each_bearing():
     import numpy as np
 
     from scenarios.analysis.iso14839 import vibration_zones
-    from scenarios.cosim.recorder import TimeSeries
+    from scenarios.cosim.master.recorder import TimeSeries
 
     t = np.linspace(0.0, 0.1, 1001)
     c_min = 2.0e-4
@@ -71,7 +71,7 @@ def test_the_rating_is_of_the_steady_window_with_the_whole_run_beside_it():
     import numpy as np
 
     from scenarios.analysis.iso14839 import vibration_zones
-    from scenarios.cosim.recorder import TimeSeries
+    from scenarios.cosim.master.recorder import TimeSeries
 
     t = np.linspace(0.0, 1.0, 10001)
     c_min, w = 2.0e-4, 2 * np.pi * 50
@@ -90,7 +90,7 @@ def test_an_empty_record_is_rated_nothing():
     import numpy as np
 
     from scenarios.analysis.iso14839 import vibration_zones
-    from scenarios.cosim.recorder import TimeSeries
+    from scenarios.cosim.master.recorder import TimeSeries
 
     names = ("rotor.x_amb1", "rotor.y_amb1")
     series = TimeSeries(np.zeros(0), names, np.zeros((0, 2)), ("m", "m"))

@@ -8,7 +8,7 @@ from amb_nmcm.linear_law import linear_coefficients
 from scenarios.analysis.run_analysis import analyse_run
 from scenarios.analysis.run_figures import write_run_figures
 from scenarios.analysis.steady_state import PROBES
-from scenarios.cosim.recorder import TimeSeries
+from scenarios.cosim.master.recorder import TimeSeries
 
 F_I, F_O = 200.0 / (2 * np.pi), 240.0 / (2 * np.pi)
 FS = 2000.0

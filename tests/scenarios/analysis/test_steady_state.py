@@ -14,7 +14,7 @@ from scenarios.analysis.steady_state import (
     fit_components,
     judge_steady_state,
 )
-from scenarios.cosim.recorder import TimeSeries
+from scenarios.cosim.master.recorder import TimeSeries
 
 F_I, F_O = 200.0 / (2 * np.pi), 240.0 / (2 * np.pi)  # 31.83 Hz, 38.20 Hz, r_s = 1.2
 FS = 2000.0  # sampling rate (Hz)

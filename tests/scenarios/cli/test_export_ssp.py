@@ -9,8 +9,8 @@ import pytest
 
 import fmus.build
 from scenarios.cli.main import main
-from scenarios.cosim.engine_runs import read_ssp_info
-from scenarios.cosim.ssp_package import SSD_FILE
+from scenarios.cosim.ssp.engine_runs import read_ssp_info
+from scenarios.cosim.ssp.package import SSD_FILE
 
 FIG9 = Path(__file__).resolve().parents[3] / "scenarios" / "fig9_unloaded.toml"
 

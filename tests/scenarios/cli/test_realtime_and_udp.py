@@ -22,8 +22,8 @@ import pytest
 
 from fmus.model_data.records import DEFAULT_MODEL_FILE
 from scenarios.cli.main import main
-from scenarios.cosim.master import CoSimulation
-from scenarios.cosim.system_description import unit_spec
+from scenarios.cosim.master.co_simulation import CoSimulation
+from scenarios.cosim.system.description import unit_spec
 from scenarios.runs.run import master_settings, prepare
 from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE, load_scenario
 from scenarios.runs.units_setup import close_all, open_units, operation_signals
