@@ -11,7 +11,8 @@ communication point the master
    the displacement and current at :math:`t_{k+1}`;
    **Jacobi**: copies every input from the outputs at :math:`t_k`, then steps all
    units;
-3. supervises: a NaN or infinite output ends the run (verdict ``diverged``, the
+3. supervises (:func:`~scenarios.cosim.master.supervision.supervise`, the rule both
+   loops call): a NaN or infinite output ends the run (verdict ``diverged``, the
    unit, variable and time named); a journal beyond the touchdown clearance ends
    it (``touchdown``); a control current held at its limit longer than the hold
    time is recorded (``current saturated``, the run goes on);
@@ -54,6 +55,13 @@ from scenarios.cosim.master.records import (
     StepObserver,
     Verdict,
 )
+from scenarios.cosim.master.supervision import (
+    NON_FINITE,
+    SATURATED,
+    TOUCHDOWN,
+    journal_beyond_clearance,
+    supervise,
+)
 from scenarios.cosim.system.connection_checks import check_connections
 from scenarios.cosim.system.description import (
     OPERATION_SIGNALS,
@@ -69,7 +77,8 @@ __all__ = ["CoSimulation", "MasterResult", "MasterSettings", "SignalSource", "St
 class _RunState:
     """What a run has found so far."""
 
-    saturated_since: list[float]
+    #: per bearing, when its current reached the limit (s; NaN: it has not)
+    saturated_since: np.ndarray
     verdict: Verdict | None = None
     saturation: Verdict | None = None
     last_step: int = 0
@@ -152,9 +161,12 @@ class CoSimulation:
             unit, index = self._locate(endpoint)
             return self._offsets[unit] + index
 
-        self._journals = [(column(x), column(y)) for x, y in system.journals]
+        #: bus columns of each journal's (x, y) and each bearing's (i_x, i_y)
+        self._journals = np.array([(column(x), column(y)) for x, y in system.journals],
+                                  dtype=np.intp).reshape(-1, 2)
+        self._currents = np.array([(column(x), column(y)) for x, y in system.currents],
+                                  dtype=np.intp).reshape(-1, 2)
         self._stop_requested = False
-        self._currents = [(column(x), column(y)) for x, y in system.currents]
         #: every unit an FMU: the exchange of a step in one C call (None: Python's loop)
         self._exchange: FMIExchange | None = None
         lib = exchange_library() if all(
@@ -234,7 +246,11 @@ class CoSimulation:
                             s.n_steps // s.record_every + 1)
         row = self._row
         ops = self.outputs["operation"].values
-        state = _RunState(saturated_since=[math.nan] * len(self._currents))
+        state = _RunState(saturated_since=np.full(len(self._currents), math.nan))
+        # supervise's arguments but the step's end, positional (cheaper to call)
+        self._supervision = (self._bus, len(self._row), self._journals, self._currents,
+                             s.clearance_m, s.current_limit_a * (1.0 - 1e-9),
+                             s.saturation_hold_s, state.saturated_since)
         native: NativeLoop | None = None
         k = 0
         wall0 = time.perf_counter()
@@ -323,11 +339,19 @@ class CoSimulation:
         self._judge(s.start_time_s + k * s.step_s, state)
 
     def _judge(self, t_end: float, state: _RunState) -> None:
-        """The verdict of the outputs at ``t_end``; a saturation is kept, the run goes on."""
-        verdict = self._non_finite(t_end) or self._supervise(t_end, state.saturated_since)
-        if verdict is not None and verdict.status == "current saturated":
-            state.saturation = state.saturation or verdict
-            verdict = None
+        """The verdict of the outputs at ``t_end`` (s); a saturation is kept, the run goes on."""
+        self._verdict(*supervise(*self._supervision, t_end), t_end, state)
+
+    def _verdict(self, event: int, where: int, t_end: float, state: _RunState) -> None:
+        """The verdict of the supervision's ``event`` at ``where`` (journal or bearing)."""
+        verdict = None
+        if event == NON_FINITE:
+            verdict = self._non_finite(t_end)
+        elif event == TOUCHDOWN:
+            verdict = self._touchdown_verdict(where, t_end)
+        elif event == SATURATED:
+            state.saturation = state.saturation or self._saturation_verdict(
+                where, t_end, float(state.saturated_since[where]))
         state.verdict = verdict
 
     def _native_block(self, native: NativeLoop, k: int, state: _RunState, recorder: Recorder,
@@ -369,13 +393,11 @@ class CoSimulation:
             self.handles[unit].do_step(t0 + (done - 1) * h, h)
             raise UnitCallError(unit, "doStep", "error", t0 + (done - 1) * h,
                                 "the compiled step failed")
-        self._judge(t0 + done * h, state)
+        self._verdict(event, where, t0 + done * h, state)
         return nxt
 
-    def _non_finite(self, t: float) -> Verdict | None:
+    def _non_finite(self, t: float) -> Verdict:
         """``diverged`` naming the first unit (in order) with a NaN or infinite output."""
-        if math.isfinite(self._row.dot(self._row)):
-            return None
         for unit in ("operation", *self.settings.order):
             port = self.outputs[unit]
             bad = np.flatnonzero(~np.isfinite(port.values))
@@ -387,33 +409,20 @@ class CoSimulation:
         return Verdict("diverged", t, "", f"outputs overflow at t = {t:.6g} s")
 
     def _touchdown(self, t: float) -> Verdict | None:
-        """``touchdown`` if a journal in :attr:`_row` is beyond the clearance at ``t``."""
-        row, limit = self._row, self.settings.clearance_m
-        for k, (ix, iy) in enumerate(self._journals, 1):
-            r = math.hypot(row[ix], row[iy])
-            if r > limit:
-                return Verdict("touchdown", t, f"AMB {k}",
-                               f"touchdown at t = {t:.4f} s on AMB {k}: journal displacement "
-                               f"{r * 1e3:.3f} mm > clearance {limit * 1e3:.3f} mm")
-        return None
+        """``touchdown`` if a journal on the bus is beyond the clearance at ``t`` (s)."""
+        a = journal_beyond_clearance(self._bus, self._journals, self.settings.clearance_m)
+        return self._touchdown_verdict(a, t) if a >= 0 else None
 
-    def _supervise(self, t: float, saturated_since: list[float]) -> Verdict | None:
-        """Verdict from the outputs at ``t`` (in :attr:`_row`), or None to go on."""
-        row = self._row
-        touchdown = self._touchdown(t)
-        if touchdown is not None:
-            return touchdown
-        at_limit = self.settings.current_limit_a * (1.0 - 1e-9)
-        for k, (ix, iy) in enumerate(self._currents):
-            if abs(row[ix]) < at_limit and abs(row[iy]) < at_limit:
-                saturated_since[k] = math.nan
-                continue
-            if math.isnan(saturated_since[k]):
-                saturated_since[k] = t
-            elif t - saturated_since[k] >= self.settings.saturation_hold_s:
-                return Verdict("current saturated", t, f"AMB {k + 1}",
-                               f"control current of AMB {k + 1} held at its limit "
-                               f"{self.settings.current_limit_a:g} A from t = "
-                               f"{saturated_since[k]:.4f} s for "
-                               f"{self.settings.saturation_hold_s:g} s")
-        return None
+    def _touchdown_verdict(self, a: int, t: float) -> Verdict:
+        ix, iy = self._journals[a]
+        r, limit = math.hypot(self._bus[ix], self._bus[iy]), self.settings.clearance_m
+        return Verdict("touchdown", t, f"AMB {a + 1}",
+                       f"touchdown at t = {t:.4f} s on AMB {a + 1}: journal displacement "
+                       f"{r * 1e3:.3f} mm > clearance {limit * 1e3:.3f} mm")
+
+    def _saturation_verdict(self, a: int, t: float, since: float) -> Verdict:
+        s = self.settings
+        return Verdict("current saturated", t, f"AMB {a + 1}",
+                       f"control current of AMB {a + 1} held at its limit "
+                       f"{s.current_limit_a:g} A from t = {since:.4f} s for "
+                       f"{s.saturation_hold_s:g} s")

@@ -32,15 +32,18 @@ from fmus.amb_unit import AMBUnit
 from fmus.controller_unit import ControllerUnit
 from fmus.dual_rotor_unit import DualRotorUnit
 from fmus.rotor_unit_kernel import rotor_unit_step
+from scenarios.cosim.master.supervision import GO_ON, NON_FINITE, SATURATED, TOUCHDOWN, supervise
 from scenarios.cosim.system.description import OPERATION_SIGNALS
 
-__all__ = ["DONE", "EVENT_NAMES", "NativeLoop", "operation_values", "run_block"]
+__all__ = ["DONE", "EVENT_NAMES", "NON_FINITE", "SATURATED", "TOUCHDOWN", "UNIT_ERROR",
+           "NativeLoop", "operation_values", "run_block"]
 
 ROTOR, AMB, CONTROLLER = 0, 1, 2
 #: Number of operation signals (the first values of the bus).
 N_OPERATION = len(OPERATION_SIGNALS)
-#: Why :func:`run_block` returned.
-DONE, NON_FINITE, TOUCHDOWN, SATURATED, UNIT_ERROR = range(5)
+#: Why :func:`run_block` returned: the supervision's events
+#: (:mod:`~scenarios.cosim.master.supervision`; DONE is its GO_ON) or a unit's failure.
+DONE, UNIT_ERROR = GO_ON, 4
 EVENT_NAMES = ("done", "non-finite", "touchdown", "saturated", "unit error")
 
 
@@ -164,28 +167,10 @@ def run_block(k0: int, k1: int, h: float, t0: float, jacobi: bool, bus: NDArray[
         if failed >= 0:
             return k, UNIT_ERROR, failed
         t_end = t0 + k * h
-        event, where = DONE, -1
-        square = 0.0
-        for m in range(n_row):
-            square += bus[m] * bus[m]
-        if not math.isfinite(square):
-            event = NON_FINITE
-        if event == DONE:
-            for a in range(journals.shape[0]):
-                if math.hypot(bus[journals[a, 0]], bus[journals[a, 1]]) > clearance:
-                    event, where = TOUCHDOWN, a
-                    break
-        if event == DONE:
-            for a in range(currents.shape[0]):
-                if abs(bus[currents[a, 0]]) < at_limit and abs(bus[currents[a, 1]]) < at_limit:
-                    since[a] = math.nan
-                    continue
-                if math.isnan(since[a]):
-                    since[a] = t_end
-                elif t_end - since[a] >= hold_s:
-                    if not saturation_seen:
-                        event, where = SATURATED, a
-                    break
+        event, where = supervise(bus, n_row, journals, currents, clearance, at_limit, hold_s,
+                                 since, t_end)
+        if event == SATURATED and saturation_seen:
+            event, where = DONE, -1
         if k % record_every == 0 or (event != DONE and event != SATURATED):
             r = rec_rows[0]
             rec_t[r] = t_end

@@ -1,0 +1,93 @@
+"""The supervision of a macro step, defined once: non-finite outputs, touchdown, saturation.
+
+After every macro step the master looks at the outputs on its bus (the row of every
+output, operation signals first) at the step's end ``t_end`` (s):
+
+1. **non-finite**: an output that is NaN or infinite ends the run (``diverged``); the test
+   is the row's sum of squares, so an overflow counts too;
+2. **touchdown**: a journal whose displacement ``hypot(x, y)`` exceeds the clearance (m)
+   ends the run;
+3. **saturation**: a control-current pair with either value at its limit (``at_limit``,
+   A: the limit less a relative 1e-9) starts that bearing's clock (``since``, s; NaN =
+   not saturated); held ``hold_s`` (s) or longer, the step reports it (the run goes on).
+
+:func:`supervise` is that rule, compiled with numba: the generic master calls it once per
+step (:meth:`~scenarios.cosim.master.co_simulation.CoSimulation.run`), and the compiled
+native loop (:func:`~scenarios.cosim.master.native_loop.run_block`) calls it inside its
+loop, so both loops judge alike by construction. Turning an event into a verdict's
+message stays with the master.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+__all__ = ["GO_ON", "NON_FINITE", "SATURATED", "TOUCHDOWN", "journal_beyond_clearance",
+           "supervise"]
+
+#: What :func:`supervise` found (``where``: the journal or bearing, 0-based).
+GO_ON, NON_FINITE, TOUCHDOWN, SATURATED = range(4)
+
+
+@njit(cache=True)
+def journal_beyond_clearance(bus: NDArray[np.float64], journals: NDArray[np.intp],
+                             clearance_m: float) -> int:
+    """The first journal (row of ``journals``: bus columns of x and y, m) whose
+    displacement exceeds ``clearance_m`` (m), or -1."""
+    for a in range(journals.shape[0]):
+        if math.hypot(bus[journals[a, 0]], bus[journals[a, 1]]) > clearance_m:
+            return a
+    return -1
+
+
+@njit(cache=True)
+def supervise(bus: NDArray[np.float64], n_row: int, journals: NDArray[np.intp],
+              currents: NDArray[np.intp], clearance_m: float, at_limit_a: float,
+              hold_s: float, since: NDArray[np.float64], t_end: float) -> tuple[int, int]:
+    """Judge the outputs ``bus[:n_row]`` at ``t_end`` (s); see the module docstring.
+
+    Parameters
+    ----------
+    bus : ndarray
+        The master's bus; its first ``n_row`` values are every output.
+    n_row : int
+        Number of outputs.
+    journals, currents : ndarray of intp, shape (n, 2)
+        Bus columns of each journal's (x, y) displacement (m) and each bearing's
+        (i_x, i_y) control current (A).
+    clearance_m, at_limit_a, hold_s : float
+        Touchdown clearance (m), the current counted as at its limit (A), the hold time
+        of a saturation (s).
+    since : ndarray
+        Per bearing, when its current reached the limit (s; NaN: it has not), updated.
+    t_end : float
+        The step's end (s).
+
+    Returns
+    -------
+    (event, where) : tuple of int
+        :data:`GO_ON` (where -1), :data:`NON_FINITE` (-1), :data:`TOUCHDOWN` (the
+        journal) or :data:`SATURATED` (the bearing: the first one held long enough; the
+        later bearings' clocks are not updated in that step).
+    """
+    square = 0.0
+    for m in range(n_row):
+        square += bus[m] * bus[m]
+    if not math.isfinite(square):
+        return NON_FINITE, -1
+    a = journal_beyond_clearance(bus, journals, clearance_m)
+    if a >= 0:
+        return TOUCHDOWN, a
+    for a in range(currents.shape[0]):
+        if abs(bus[currents[a, 0]]) < at_limit_a and abs(bus[currents[a, 1]]) < at_limit_a:
+            since[a] = math.nan
+            continue
+        if math.isnan(since[a]):
+            since[a] = t_end
+        elif t_end - since[a] >= hold_s:
+            return SATURATED, a
+    return GO_ON, -1
