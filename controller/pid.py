@@ -17,19 +17,30 @@ current is saturated and the error drives it further into saturation, the integr
 keeps its previous value.
 
 The state is explicit (:class:`PIDState`): arrays of shape ``(..., n_axes)``, so a
-batch of scenario points can be advanced at once. :func:`pid_update` works in place
-and allocates nothing but numpy temporaries of the axis size.
+batch of scenario points can be advanced at once. The rule of one axis is written once,
+:func:`controller.pid_kernel.pid_axis` (and :func:`~controller.pid_kernel.pid_axis_law`
+for the next-sample law); :func:`pid_update` and :func:`next_sample_law` run its Python
+source axis by axis (no compiled code: the reference path), the compiled board
+(:func:`controller.pid_kernel.pid_sample`) the same functions compiled.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from controller.parameters import PIDParameters
+from controller.pid_kernel import COEFFICIENTS, pid_axis, pid_axis_law
 
-__all__ = ["DiscretePID", "PIDCoefficients", "PIDState", "next_sample_law", "pid_update"]
+__all__ = ["DiscretePID", "PIDCoefficients", "PIDState", "coefficient_vector",
+           "next_sample_law", "pid_update", "state_matrix"]
+
+#: The rules' Python source (the reference path runs no compiled code).
+_pid_axis = pid_axis.py_func
+_pid_axis_law = pid_axis_law.py_func
 
 
 @dataclass(frozen=True)
@@ -121,13 +132,32 @@ class PIDState:
         )
 
 
+def coefficient_vector(c: PIDCoefficients) -> NDArray[np.float64]:
+    """The coefficients as the kernels take them (layout
+    :data:`controller.pid_kernel.COEFFICIENTS`)."""
+    return np.array([getattr(c, name) for name in COEFFICIENTS])
+
+
+def state_matrix(state: PIDState) -> NDArray[np.float64]:
+    """``[I, D, e_prev, started]`` rows (shape (4, n_axes)) for
+    :func:`controller.pid_kernel.pid_sample`."""
+    started = np.full(state.integral_v.shape, 1.0 if state.started else 0.0)
+    return np.vstack([state.integral_v, state.derivative_v, state.previous_error_v, started])
+
+
+def _flat(a: np.ndarray) -> Any:
+    """``a`` indexed by one flat index, writing through (a view, or its ``flat``)."""
+    return a.reshape(-1) if a.flags.c_contiguous else a.flat
+
+
 def pid_update(
     coeffs: PIDCoefficients,
     state: PIDState,
     error_v: np.ndarray,
     out_current_a: np.ndarray,
 ) -> None:
-    """Advance the controller one sample, in place.
+    """Advance the controller one sample, in place
+    (:func:`controller.pid_kernel.pid_axis` on every axis).
 
     Parameters
     ----------
@@ -140,25 +170,14 @@ def pid_update(
     out_current_a : ndarray
         Receives the saturated control currents i_k (A), same shape.
     """
-    if not state.started:
-        state.previous_error_v[...] = error_v
-        state.started = True
-    increment = coeffs.integral_gain * (error_v + state.previous_error_v)
-    state.derivative_v *= coeffs.derivative_pole
-    state.derivative_v += coeffs.derivative_gain * (error_v - state.previous_error_v)
-    state.previous_error_v[...] = error_v
-    np.multiply(coeffs.kp, error_v, out=out_current_a)
-    out_current_a += state.integral_v
-    out_current_a += state.derivative_v
-    limit = coeffs.current_limit_a
-    # conditional integration: no integration where the tentative current is beyond the
-    # limit and the error pushes it further out
-    tentative = coeffs.amplifier_gain_a_v * (out_current_a + increment)
-    increment[(np.abs(tentative) > limit) & (tentative * error_v > 0.0)] = 0.0
-    state.integral_v += increment
-    out_current_a += increment
-    out_current_a *= coeffs.amplifier_gain_a_v
-    np.clip(out_current_a, -limit, limit, out=out_current_a)
+    c = [getattr(coeffs, name) for name in COEFFICIENTS]
+    first = not state.started
+    state.started = True
+    integral, derivative = _flat(state.integral_v), _flat(state.derivative_v)
+    previous, out = _flat(state.previous_error_v), _flat(out_current_a)
+    error = error_v.reshape(-1)
+    for k in range(error.size):
+        out[k] = _pid_axis(c, integral, derivative, previous, k, float(error[k]), first)
 
 
 def next_sample_law(
@@ -183,7 +202,8 @@ def next_sample_law(
     :math:`e_{k-1} = e`, so :math:`G = -A_s A_a (K_p + 2 g_I)`, :math:`b = A_a I`). A
     co-simulation unit hands this law to the rotor, which can then evaluate the
     current at its own newest displacement when a master delivers the controller's
-    output one step late (Jacobi).
+    output one step late (Jacobi). Computed by
+    :func:`controller.pid_kernel.pid_axis_law` on every axis.
 
     Parameters
     ----------
@@ -196,17 +216,12 @@ def next_sample_law(
     out_gain_a_m : ndarray
         Receives G (A/m), same shape.
     """
-    aa, gi, gd = coeffs.amplifier_gain_a_v, coeffs.integral_gain, coeffs.derivative_gain
-    if state.started:
-        gain = -coeffs.sensor_gain_v_m * aa * (coeffs.kp + gi + gd)
-        np.multiply(state.previous_error_v, gi - gd, out=out_bias_a)
-        out_bias_a += state.integral_v
-    else:
-        gain = -coeffs.sensor_gain_v_m * aa * (coeffs.kp + 2.0 * gi)
-        out_bias_a[...] = state.integral_v
-    out_bias_a += coeffs.derivative_pole * state.derivative_v
-    out_bias_a *= aa
-    out_gain_a_m[...] = gain
+    c = [getattr(coeffs, name) for name in COEFFICIENTS]
+    integral, derivative = _flat(state.integral_v), _flat(state.derivative_v)
+    previous = _flat(state.previous_error_v)
+    bias, gain = _flat(out_bias_a), _flat(out_gain_a_m)
+    for k in range(out_bias_a.size):
+        bias[k], gain[k] = _pid_axis_law(c, integral, derivative, previous, k, state.started)
 
 
 class DiscretePID:

@@ -1,12 +1,15 @@
-"""The six-axis digital PID of :mod:`controller.pid` as one compiled call per sample.
+"""The digital PID's rule, defined once, and the six-axis board as one compiled call.
 
-:func:`pid_sample` does what :func:`controller.pid.pid_update` and
-:func:`controller.pid.next_sample_law` do, in the same floating-point operations and
-order (so the currents are the same to the last bit), reading the displacements and
-the injected disturbances from and writing the currents, the sampled displacements
-and the next-sample law into one value array by index: the hot path of a co-simulation
-unit, with no allocation and no Python per axis. :func:`coefficient_vector` packs
-:class:`~controller.pid.PIDCoefficients`.
+:func:`pid_axis` is the sample of one axis (the equations of :mod:`controller.pid`:
+Tustin integral with conditional integration, filtered derivative, saturation) and
+:func:`pid_axis_law` the next sample's affine law of that axis; nothing else computes
+them. :func:`controller.pid.pid_update` and :func:`controller.pid.next_sample_law` (the
+reference path, any state shape) run their Python source (``.py_func``: no compiled
+code); :func:`pid_sample` calls them compiled, reading the displacements and the
+injected disturbances from and writing the currents, the sampled displacements and the
+next-sample law into one value array by index: the hot path of a co-simulation unit,
+with no allocation and no Python per axis. The coefficient vector's layout is
+:data:`COEFFICIENTS` (:func:`controller.pid.coefficient_vector` packs it).
 """
 
 from __future__ import annotations
@@ -16,25 +19,77 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from controller.pid import PIDCoefficients, PIDState
 from kernels.compiled_kernel import kernel
 
-__all__ = ["coefficient_vector", "pid_samples", "pid_sample", "state_matrix"]
+__all__ = ["COEFFICIENTS", "pid_axis", "pid_axis_law", "pid_sample", "pid_samples"]
 
-#: Layout of :func:`coefficient_vector`.
-_KP, _GI, _AD, _GD, _AS, _AA, _LIMIT = range(7)
-
-
-def coefficient_vector(c: PIDCoefficients) -> NDArray[np.float64]:
-    """``[kp, g_I, a_D, g_D, A_s, A_a, i_max]`` for :func:`pid_sample`."""
-    return np.array([c.kp, c.integral_gain, c.derivative_pole, c.derivative_gain,
-                     c.sensor_gain_v_m, c.amplifier_gain_a_v, c.current_limit_a])
+#: Layout of the coefficient vector: K_p (V/V), g_I = K_i h / 2, a_D = (2 tau - h) /
+#: (2 tau + h), g_D = 2 K_d / (2 tau + h), A_s (V/m), A_a (A/V), i_max (A).
+COEFFICIENTS = ("kp", "integral_gain", "derivative_pole", "derivative_gain",
+                "sensor_gain_v_m", "amplifier_gain_a_v", "current_limit_a")
+_KP, _GI, _AD, _GD, _AS, _AA, _LIMIT = range(len(COEFFICIENTS))
 
 
-def state_matrix(state: PIDState) -> NDArray[np.float64]:
-    """``[I, D, e_prev, started]`` rows (shape (4, n_axes)) for :func:`pid_sample`."""
-    started = np.full(state.integral_v.shape, 1.0 if state.started else 0.0)
-    return np.vstack([state.integral_v, state.derivative_v, state.previous_error_v, started])
+@kernel
+def pid_axis(c: NDArray[np.float64], integral: NDArray[np.float64],
+             derivative: NDArray[np.float64], previous_error: NDArray[np.float64], k: int,
+             e: float, first: bool) -> float:
+    """One sample of axis ``k``: the saturated current (A) for the error ``e`` (V).
+
+    Parameters
+    ----------
+    c : sequence of float
+        The coefficients, layout :data:`COEFFICIENTS`.
+    integral, derivative, previous_error : ndarray
+        Per axis I (V), D (V), e_{k-1} (V); entry ``k`` is updated.
+    k : int
+        The axis.
+    e : float
+        Its error :math:`e = A_s (x_{ref} - x)` (V).
+    first : bool
+        The controller's first sample: e_{-1} = e (no derivative kick).
+    """
+    kp, gi, ad, gd, aa, limit = c[_KP], c[_GI], c[_AD], c[_GD], c[_AA], c[_LIMIT]
+    if first:
+        previous_error[k] = e
+    ep = previous_error[k]
+    increment = gi * (e + ep)
+    d = derivative[k] * ad
+    d += gd * (e - ep)
+    derivative[k] = d
+    previous_error[k] = e
+    out = kp * e
+    out += integral[k]
+    out += d
+    # conditional integration: no integration where the tentative current is beyond the
+    # limit and the error pushes it further out
+    tentative = aa * (out + increment)
+    if abs(tentative) > limit and tentative * e > 0.0:
+        increment = 0.0
+    integral[k] += increment
+    out += increment
+    out *= aa
+    return min(max(out, -limit), limit)
+
+
+@kernel
+def pid_axis_law(c: NDArray[np.float64], integral: NDArray[np.float64],
+                 derivative: NDArray[np.float64], previous_error: NDArray[np.float64],
+                 k: int, started: bool) -> tuple[float, float]:
+    """Axis ``k``'s next-sample law ``i = b + G x``: (b in A, G in A/m), with the state
+    after the last sample (``started``: a sample was taken; see
+    :func:`controller.pid.next_sample_law`)."""
+    kp, gi, ad, gd, a_s, aa = c[_KP], c[_GI], c[_AD], c[_GD], c[_AS], c[_AA]
+    if started:
+        gain = -a_s * aa * (kp + gi + gd)
+        bias = previous_error[k] * (gi - gd)
+        bias += integral[k]
+    else:
+        gain = -a_s * aa * (kp + 2.0 * gi)
+        bias = integral[k]
+    bias += ad * derivative[k]
+    bias *= aa
+    return bias, gain
 
 
 @kernel
@@ -55,44 +110,24 @@ def pid_sample(values: NDArray[np.float64], inputs: NDArray[np.intp],
         Indices of the displacements and the disturbances, and where the currents (A), the sampled
         displacements (m) and the next-sample law's bias (A) and gain (A/m) go.
     c : ndarray
-        :func:`coefficient_vector`.
+        The coefficients (:func:`controller.pid.coefficient_vector`).
     state : ndarray (4, n_axes)
-        :func:`state_matrix`, updated in place.
+        Rows I, D, e_prev, started (:func:`controller.pid.state_matrix`), updated.
     law : bool
         Write the next sample's law (else the held current and gain 0).
     """
-    kp, gi, ad, gd, a_s, aa, limit = c[_KP], c[_GI], c[_AD], c[_GD], c[_AS], c[_AA], c[_LIMIT]
+    a_s = c[_AS]
     for k in range(inputs.size):
         x = values[inputs[k]]
         dist = values[disturbances[k]]
         e = (x - dist) * -a_s
-        if state[3, k] == 0.0:
-            state[2, k] = e
-            state[3, k] = 1.0
-        ep = state[2, k]
-        increment = gi * (e + ep)
-        d = state[1, k] * ad
-        d += gd * (e - ep)
-        state[1, k] = d
-        state[2, k] = e
-        out = kp * e
-        out += state[0, k]
-        out += d
-        tentative = aa * (out + increment)
-        if abs(tentative) > limit and tentative * e > 0.0:
-            increment = 0.0
-        state[0, k] += increment
-        out += increment
-        out *= aa
-        out = min(max(out, -limit), limit)
+        first = state[3, k] == 0.0
+        state[3, k] = 1.0
+        out = pid_axis(c, state[0], state[1], state[2], k, e, first)
         values[currents[k]] = out
         values[sampled[k]] = x
-        if law:  # controller.pid.next_sample_law, started
-            bias = state[2, k] * (gi - gd)
-            bias += state[0, k]
-            bias += ad * state[1, k]
-            bias *= aa
-            gain = -a_s * aa * (kp + gi + gd)
+        if law:
+            bias, gain = pid_axis_law(c, state[0], state[1], state[2], k, True)
             if dist != 0.0:  # the law of x - d, with d held
                 bias -= gain * dist
             values[law_bias[k]] = bias

@@ -24,8 +24,15 @@ import math
 import numpy as np
 
 from controller.parameters import PIDParameters
-from controller.pid import PIDCoefficients, PIDState, next_sample_law, pid_update
-from controller.pid_kernel import coefficient_vector, pid_sample, pid_samples, state_matrix
+from controller.pid import (
+    PIDCoefficients,
+    PIDState,
+    coefficient_vector,
+    next_sample_law,
+    pid_update,
+    state_matrix,
+)
+from controller.pid_kernel import pid_sample, pid_samples
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
 
 __all__ = ["AXES", "ControllerUnit"]

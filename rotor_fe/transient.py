@@ -44,15 +44,22 @@ from numpy.typing import NDArray
 from rotor_fe.assembly import RotorSystem
 from rotor_fe.newmark import DEFAULT_BETA, DEFAULT_GAMMA, NewmarkIntegrator
 from rotor_fe.newmark_lu import BUILT_INNER, BUILT_OUTER, FACTORISATIONS, operator_arrays
-from rotor_fe.step_kernel import advance_step, angle_state
+from rotor_fe.step_kernel import advance_step, angle_state, rotor_angle_advance
 
 __all__ = ["DualRotorStepper", "RotorAngle"]
 
 _TWO_PI = 2.0 * math.pi
+#: The rotor-angle rule's Python source (the reference path runs no compiled code).
+_angle_advance = rotor_angle_advance.py_func
 
 
 class RotorAngle:
     """Angle of one rotor (rad) from its signed speed, integrated without drift.
+
+    The rule is :func:`rotor_fe.step_kernel.rotor_angle_advance`, the compiled step's;
+    this class runs that function's Python source (``.py_func``: no compiled code, the
+    reference path) on its own state array :attr:`state`
+    (:func:`rotor_fe.step_kernel.angle_state`).
 
     Parameters
     ----------
@@ -63,34 +70,34 @@ class RotorAngle:
     """
 
     def __init__(self, step_s: float, angle0_rad: float = 0.0, omega0_rad_s: float = 0.0) -> None:
-        self._h = step_s
-        self._anchor_step = 0
-        self._anchor_angle = math.fmod(angle0_rad, _TWO_PI)
-        self.omega_rad_s = float(omega0_rad_s)
-        self.alpha_rad_s2 = 0.0
-        self.angle_rad = self._anchor_angle
+        self._h = float(step_s)
+        anchor = math.fmod(angle0_rad, _TWO_PI)
+        #: anchor angle (rad), speed (rad/s), angular acceleration (rad/s^2), angle (rad),
+        #: anchor step
+        self.state = angle_state(anchor, float(omega0_rad_s), 0.0, anchor, 0)
+
+    @property
+    def _anchor_angle(self) -> float:
+        return float(self.state[0])
+
+    @property
+    def omega_rad_s(self) -> float:
+        """Speed at the last step's end (rad/s)."""
+        return float(self.state[1])
+
+    @property
+    def alpha_rad_s2(self) -> float:
+        """Angular acceleration over the last step (rad/s^2)."""
+        return float(self.state[2])
+
+    @property
+    def angle_rad(self) -> float:
+        """Angle at the last step (rad)."""
+        return float(self.state[3])
 
     def advance(self, step: int, omega_rad_s: float) -> float:
         """Angle at step ``step`` (= previous step + 1) for end-of-step speed (rad/s)."""
-        h = self._h
-        if omega_rad_s != self.omega_rad_s:
-            # speed changes over this step: new anchor at the step's end (trapezoid)
-            self._anchor_angle = math.fmod(
-                self.angle_rad + 0.5 * h * (self.omega_rad_s + omega_rad_s), _TWO_PI
-            )
-            self._anchor_step = step
-            self.alpha_rad_s2 = (omega_rad_s - self.omega_rad_s) / h
-            self.omega_rad_s = omega_rad_s
-            self.angle_rad = self._anchor_angle
-        else:
-            self.alpha_rad_s2 = 0.0
-            n = step - self._anchor_step
-            if n >= 100_000:  # re-anchor now and then to keep the angle small
-                self._anchor_angle = math.fmod(self._anchor_angle + omega_rad_s * n * h, _TWO_PI)
-                self._anchor_step = step
-                n = 0
-            self.angle_rad = self._anchor_angle + omega_rad_s * n * h
-        return self.angle_rad
+        return float(_angle_advance(self.state, step, omega_rad_s, self._h))
 
 
 class DualRotorStepper:
