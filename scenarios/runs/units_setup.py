@@ -23,8 +23,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from fmus.amb_unit import AMBUnit, amb_parameter_values
 from fmus.controller_unit import ControllerUnit
 from fmus.dual_rotor_unit import DualRotorUnit, rotor_unbalance
@@ -33,7 +31,11 @@ from fmus.model_data.records import ModelFileError
 from fmus.ports import CoSimUnit
 from scenarios.cosim.fmi.fmu_handle import FMUHandle
 from scenarios.cosim.handles.unit_handle import NativeHandle, UnitHandle, VariableInfo
-from scenarios.cosim.master.native_loop import operation_values
+from scenarios.cosim.master.operation_signals import (
+    INJECTION_NONE,
+    operation_parameters,
+    operation_values,
+)
 from scenarios.cosim.system.description import SystemDescription, UnitSpec
 from scenarios.cosim.udp.controller_handle import UDPControllerHandle
 from scenarios.runs.scenario_file import INJECTION_AXES, InjectionSettings, Scenario
@@ -177,27 +179,27 @@ class OperationSignals:
     the injected sine d_<axis>(t) (m).
 
     Called as ``signals(t, out)``; :attr:`params` are the compiled
-    :func:`scenarios.cosim.master.native_loop.operation_values`'s, which both the master's
-    loops evaluate.
+    :func:`scenarios.cosim.master.operation_signals.operation_values`'s (the record
+    :data:`~scenarios.cosim.master.operation_signals.OPERATION_PARAMETERS`), which both
+    the master's loops evaluate.
     """
 
     def __init__(self, settings: OperationSignalSettings) -> None:
-        s = settings
+        s, injection = settings, settings.injection
         run_up = s.run_up_to_rad_s is not None
-        self.params = np.array([s.omega_inner_rad_s, s.speed_ratio, 1.0 if run_up else 0.0,
-                                s.run_up_to_rad_s if run_up else 0.0, s.run_up_start_s,
-                                s.run_up_time_s, s.load_force_n, s.load_start_s,
-                                s.load_ramp_time_s, *_injection_params(s.injection)])
+        axis = INJECTION_AXES.index(injection.axis) if injection.axis else INJECTION_NONE
+        self.params = operation_parameters(
+            omega_inner_rad_s=s.omega_inner_rad_s, speed_ratio=s.speed_ratio,
+            run_up=1.0 if run_up else 0.0, run_up_to_rad_s=s.run_up_to_rad_s if run_up else 0.0,
+            run_up_start_s=s.run_up_start_s, run_up_time_s=s.run_up_time_s,
+            load_force_n=s.load_force_n, load_start_s=s.load_start_s,
+            load_ramp_time_s=s.load_ramp_time_s, injection_axis=axis,
+            injection_amplitude_m=injection.amplitude_m,
+            injection_frequency_hz=injection.frequency_hz,
+            injection_start_s=injection.start_time_s)
 
     def __call__(self, t: float, out: Any) -> None:
         operation_values(t, self.params, out)
-
-
-def _injection_params(injection: InjectionSettings) -> list[float]:
-    """[axis index (-1 = none), amplitude (m), frequency (Hz), start (s)]."""
-    axis = INJECTION_AXES.index(injection.axis) if injection.axis else -1
-    return [float(axis), injection.amplitude_m, injection.frequency_hz,
-            injection.start_time_s]
 
 
 def operation_signals(scenario: Scenario, model: MSDSModel) -> OperationSignals:

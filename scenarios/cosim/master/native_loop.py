@@ -32,11 +32,12 @@ from fmus.amb_unit import AMBUnit
 from fmus.controller_unit import ControllerUnit
 from fmus.dual_rotor_unit import DualRotorUnit
 from fmus.rotor_unit_kernel import rotor_unit_step
+from scenarios.cosim.master.operation_signals import operation_values
 from scenarios.cosim.master.supervision import GO_ON, NON_FINITE, SATURATED, TOUCHDOWN, supervise
 from scenarios.cosim.system.description import OPERATION_SIGNALS
 
 __all__ = ["DONE", "EVENT_NAMES", "NON_FINITE", "SATURATED", "TOUCHDOWN", "UNIT_ERROR",
-           "NativeLoop", "operation_values", "run_block"]
+           "NativeLoop", "run_block"]
 
 ROTOR, AMB, CONTROLLER = 0, 1, 2
 #: Number of operation signals (the first values of the bus).
@@ -45,41 +46,6 @@ N_OPERATION = len(OPERATION_SIGNALS)
 #: (:mod:`~scenarios.cosim.master.supervision`; DONE is its GO_ON) or a unit's failure.
 DONE, UNIT_ERROR = GO_ON, 4
 EVENT_NAMES = ("done", "non-finite", "touchdown", "saturated", "unit error")
-
-
-@njit(cache=True)
-def operation_values(t: float, p: NDArray[np.float64], out: NDArray[np.float64]) -> None:
-    """omega_inner, omega_outer (rad/s), load_force (N), d_x_amb1 ... d_y_amb3 (m) at t (s)
-    into ``out`` (the order of ``system_description.OPERATION_SIGNALS``).
-
-    ``p`` = [omega_0, r_s, run-up? (1/0), omega_1, run-up start, run-up time, load,
-    load start, load ramp time, injection axis (0-5, -1 = none), amplitude, frequency,
-    injection start] (``units_setup.operation_signals``: a linear run-up, a half-cosine
-    load ramp, ``rotor_fe.loads.half_cosine_ramp``, and the sine of a sensitivity test
-    on one axis).
-    """
-    w0, ratio, run_up, w1, ta, tr = p[0], p[1], p[2], p[3], p[4], p[5]
-    if run_up == 0.0 or t <= ta:
-        wi = w0
-    elif t >= ta + tr:
-        wi = w1
-    else:
-        wi = w0 + (w1 - w0) * (t - ta) / tr
-    force, start, ramp = p[6], p[7], p[8]
-    if t < start:
-        factor = 0.0
-    elif ramp == 0.0 or t >= start + ramp:
-        factor = 1.0
-    else:
-        factor = 0.5 * (1.0 - math.cos(math.pi * (t - start) / ramp))
-    out[0] = wi
-    out[1] = ratio * wi
-    out[2] = force * factor
-    for m in range(3, out.size):
-        out[m] = 0.0
-    axis, t_inj = int(p[9]), p[12]
-    if axis >= 0 and t >= t_inj:
-        out[3 + axis] = p[10] * math.sin(2.0 * math.pi * p[11] * (t - t_inj))
 
 
 @njit(cache=True)
