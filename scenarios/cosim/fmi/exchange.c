@@ -1,11 +1,11 @@
 /* One macro step of the master's exchange over FMI 2.0 co-simulation FMUs, in C.
  *
- * What scenarios/cosim/master/co_simulation.py (CoSimulation._generic_step) does unit by unit through
- * fmpy, as one call: gather each unit's inputs from the bus, fmi2SetReal, fmi2DoStep,
- * fmi2GetReal of its outputs into the bus; Gauss-Seidel (each unit sees the outputs
- * of the units before it in the step) or Jacobi (every unit sees the outputs of the
- * previous step). A Gauss-Seidel step stops after a unit whose outputs are not finite
- * (a NaN goes no further than the unit that made it), as the Python loop does.
+ * What scenarios/cosim/master/co_simulation.py (CoSimulation._generic_step) does unit by
+ * unit through fmpy, as one call: it walks the master's exchange schedule
+ * (scenarios/cosim/master/exchange_schedule.py: rows (operation, unit), the one
+ * definition of Gauss-Seidel and Jacobi) and maps each operation to FMI: gather the
+ * unit's inputs from the bus and fmi2SetReal, fmi2DoStep, fmi2GetReal of its outputs
+ * into the bus, or end the step if those outputs are not finite.
  * The FMUs' functions are the ones fmpy loaded (their addresses); the arrays are the
  * master's (the bus, the ports' value references and buffers). Built by
  * scenarios/cosim/fmi/exchange.py with gcc.
@@ -30,8 +30,9 @@ typedef struct {
     double *out_values;        /* the output port's buffer (a view of the bus) */
 } msds_unit;
 
-/* Which call failed (*failed_call): */
-enum { MSDS_SET_REAL = 0, MSDS_DO_STEP = 1, MSDS_GET_REAL = 2 };
+/* The schedule's operations (exchange_schedule.py); *failed_call is one of the first
+ * three. */
+enum { MSDS_SET_INPUTS = 0, MSDS_DO_STEP = 1, MSDS_GET_OUTPUTS = 2, MSDS_STOP_IF_NOT_FINITE = 3 };
 
 static int set_inputs(msds_unit *u, const double *bus) {
     for (size_t m = 0; m < u->n_in; m++) u->in_values[m] = bus[u->gather[m]];
@@ -42,36 +43,35 @@ static int get_outputs(msds_unit *u) {
     return u->n_out ? u->get_real(u->component, u->out_vr, u->n_out, u->out_values) : fmi2OK;
 }
 
-/* Returns the worst status (fmi2OK or fmi2Warning: go on); above fmi2Warning the
- * exchange stopped at *failed_unit in *failed_call. */
-int msds_exchange(msds_unit *units, int n_units, int jacobi, const double *bus, double t,
-                  double h, int *failed_unit, int *failed_call) {
-    int worst = fmi2OK, status;
-#define MSDS_CHECK(call, unit, which)                                        \
-    status = (call);                                                        \
-    if (status > worst) worst = status;                                     \
-    if (status > fmi2Warning) {                                             \
-        *failed_unit = (unit);                                              \
-        *failed_call = (which);                                             \
-        return status;                                                      \
-    }
-    if (jacobi) {
-        for (int j = 0; j < n_units; j++) { MSDS_CHECK(set_inputs(&units[j], bus), j, MSDS_SET_REAL) }
-        for (int j = 0; j < n_units; j++) {
-            MSDS_CHECK(units[j].do_step(units[j].component, t, h, fmi2True), j, MSDS_DO_STEP)
-        }
-        for (int j = 0; j < n_units; j++) { MSDS_CHECK(get_outputs(&units[j]), j, MSDS_GET_REAL) }
-        return worst;
-    }
-    for (int j = 0; j < n_units; j++) {
+static int outputs_finite(const msds_unit *u) {
+    double square = 0.0;  /* the Python loop's test: the outputs' dot product */
+    for (size_t m = 0; m < u->n_out; m++) square += u->out_values[m] * u->out_values[m];
+    return isfinite(square);
+}
+
+/* Walks the n_ops rows (operation, unit) of schedule. Returns the worst status
+ * (fmi2OK or fmi2Warning: go on); above fmi2Warning the exchange stopped at
+ * *failed_unit in *failed_call. Every FMI call's status is checked here, in one place. */
+int msds_exchange(msds_unit *units, const int32_t *schedule, int n_ops, const double *bus,
+                  double t, double h, int *failed_unit, int *failed_call) {
+    int worst = fmi2OK;
+    for (int k = 0; k < n_ops; k++) {
+        int op = schedule[2 * k], j = schedule[2 * k + 1], status;
         msds_unit *u = &units[j];
-        MSDS_CHECK(set_inputs(u, bus), j, MSDS_SET_REAL)
-        MSDS_CHECK(u->do_step(u->component, t, h, fmi2True), j, MSDS_DO_STEP)
-        MSDS_CHECK(get_outputs(u), j, MSDS_GET_REAL)
-        double square = 0.0;  /* the Python loop's test: the outputs' dot product */
-        for (size_t m = 0; m < u->n_out; m++) square += u->out_values[m] * u->out_values[m];
-        if (!isfinite(square)) break;
+        switch (op) {
+        case MSDS_SET_INPUTS: status = set_inputs(u, bus); break;
+        case MSDS_DO_STEP: status = u->do_step(u->component, t, h, fmi2True); break;
+        case MSDS_GET_OUTPUTS: status = get_outputs(u); break;
+        default:  /* MSDS_STOP_IF_NOT_FINITE */
+            if (!outputs_finite(u)) return worst;
+            continue;
+        }
+        if (status > worst) worst = status;
+        if (status > fmi2Warning) {
+            *failed_unit = j;
+            *failed_call = op;
+            return status;
+        }
     }
-#undef MSDS_CHECK
     return worst;
 }

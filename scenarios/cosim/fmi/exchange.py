@@ -3,10 +3,13 @@
 Through fmpy, one macro step over the five FMUs of the system is fifteen ctypes calls
 (``fmi2SetReal``, ``fmi2DoStep``, ``fmi2GetReal`` per unit) and the Python loop around
 them: about 100 µs, more than the units' own arithmetic. :class:`FMIExchange` does the
-same exchange — gather the inputs from the bus, set, step, get the outputs into the bus,
-Gauss-Seidel or Jacobi — in C (``exchange.c``), calling the functions fmpy loaded,
-with the master's own arrays: one ctypes call per step. The numbers are the Python
-loop's (the same FMI calls in the same order on the same values); tests compare the two.
+same exchange — it walks the master's schedule
+(:func:`scenarios.cosim.master.exchange_schedule.exchange_schedule`: gather the inputs
+from the bus and set them, step, get the outputs into the bus, stop on a non-finite one,
+in the order Gauss-Seidel or Jacobi prescribes) — in C (``exchange.c``), calling the
+functions fmpy loaded, with the master's own arrays: one ctypes call per step. The
+numbers are the Python loop's (the same FMI calls in the same order on the same values);
+tests compare the two.
 
 The C source is compiled once with gcc (:func:`exchange_library`) into
 ``$XDG_CACHE_HOME/msds-cosim/master`` (default ``~/.cache/...``) or a folder in the
@@ -32,7 +35,7 @@ from fmus.gcc import CompileError, compile_shared_library
 __all__ = ["CALLS", "FMIExchange", "exchange_library"]
 
 SOURCE = Path(__file__).with_name("exchange.c")
-#: The FMI function named by the C code's ``failed_call``.
+#: The FMI function named by the C code's ``failed_call`` (the schedule's operation code).
 CALLS = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")
 
 
@@ -69,7 +72,7 @@ def exchange_library() -> ctypes.CDLL | None:
         except (OSError, CompileError):
             continue
         lib.msds_exchange.restype = ctypes.c_int
-        lib.msds_exchange.argtypes = [ctypes.POINTER(_Unit), ctypes.c_int, ctypes.c_int,
+        lib.msds_exchange.argtypes = [ctypes.POINTER(_Unit), ctypes.c_void_p, ctypes.c_int,
                                       ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
                                       ctypes.POINTER(ctypes.c_int),
                                       ctypes.POINTER(ctypes.c_int)]
@@ -96,16 +99,25 @@ class FMIExchange:
         Each unit's bus index per input.
     bus : ndarray
         The master's bus (outputs, then inputs).
-    jacobi : bool
-        Jacobi instead of Gauss-Seidel.
+    schedule : ndarray of int32, shape (n_ops, 2)
+        The step's operations ``(operation, unit)``
+        (:func:`~scenarios.cosim.master.exchange_schedule.exchange_schedule`; units are
+        positions in ``handles``).
     """
 
     def __init__(self, lib: ctypes.CDLL, handles: list[Any], inputs: list[Any],
                  outputs: list[Any], gathers: list[np.ndarray], bus: np.ndarray,
-                 jacobi: bool) -> None:
+                 schedule: np.ndarray) -> None:
         self._call = lib.msds_exchange
         self.handles = handles
-        self._keep = [bus]  # the arrays the C code points into stay alive with this object
+        schedule = np.ascontiguousarray(schedule, dtype=np.int32)
+        if schedule.ndim != 2 or schedule.shape[1] != 2 or (
+                schedule.size and not 0 <= schedule[:, 1].min() <= schedule[:, 1].max()
+                < len(handles)):
+            raise ValueError(f"schedule: expected rows (operation, unit) with units in "
+                             f"0 ... {len(handles) - 1}, got shape {schedule.shape}")
+        self._schedule, self._n_ops = schedule.ctypes.data, len(schedule)
+        self._keep = [bus, schedule]  # the arrays the C code points into stay alive
         self._units = (_Unit * len(handles))()
         for unit, handle, port_in, port_out, gather in zip(
                 self._units, handles, inputs, outputs, gathers, strict=True):
@@ -119,8 +131,6 @@ class FMIExchange:
             unit.in_vr, unit.gather = port_in.vr.ctypes.data, gather.ctypes.data
             unit.in_values = port_in.values.ctypes.data
             unit.out_vr, unit.out_values = port_out.vr.ctypes.data, port_out.values.ctypes.data
-        self._n = len(handles)
-        self._jacobi = int(jacobi)
         self._bus = bus.ctypes.data
         self._failed_unit, self._failed_call = ctypes.c_int(-1), ctypes.c_int(-1)
         self._refs = (ctypes.byref(self._failed_unit), ctypes.byref(self._failed_call))
@@ -128,7 +138,8 @@ class FMIExchange:
     def step(self, t: float, h: float) -> None:
         """One macro step from ``t`` (s) over ``h`` (s); a failing FMI call raises the
         handle's :class:`~scenarios.cosim.handles.unit_handle.UnitCallError`."""
-        status = self._call(self._units, self._n, self._jacobi, self._bus, t, h, *self._refs)
+        status = self._call(self._units, self._schedule, self._n_ops, self._bus, t, h,
+                            *self._refs)
         if status > 1:
             handle = self.handles[self._failed_unit.value]
             handle.time_s = t

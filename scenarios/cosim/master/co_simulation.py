@@ -4,9 +4,12 @@ Time is :math:`t_k = t_0 + k h` from the integer step counter. At each
 communication point the master
 
 1. evaluates the operation signals (speeds, load) at :math:`t_k`;
-2. **Gauss-Seidel** (default): for each unit in ``order``, copies into its inputs
-   the newest outputs of the units feeding it, calls ``doStep(t_k, h)`` and reads
-   its outputs -- with the order rotor -> controller -> AMBs the controller samples
+2. exchanges values with the units and steps them, in the order of the step's schedule
+   (:func:`~scenarios.cosim.master.exchange_schedule.exchange_schedule`, the one
+   definition of both couplings); **Gauss-Seidel** (default): for each unit in
+   ``order``, copies into its inputs the newest outputs of the units feeding it, calls
+   ``doStep(t_k, h)`` and reads its outputs (a non-finite output ends the exchange of
+   the step there) -- with the order rotor -> controller -> AMBs the controller samples
    the displacements at :math:`t_{k+1}` and the AMB forces for the next step use
    the displacement and current at :math:`t_{k+1}`;
    **Jacobi**: copies every input from the outputs at :math:`t_k`, then steps all
@@ -46,6 +49,12 @@ import numpy as np
 from scenarios.cosim.fmi.exchange import FMIExchange, exchange_library
 from scenarios.cosim.fmi.fmu_handle import FMUHandle
 from scenarios.cosim.handles.unit_handle import RealPort, UnitCallError, UnitHandle
+from scenarios.cosim.master.exchange_schedule import (
+    DO_STEP,
+    GET_OUTPUTS,
+    SET_INPUTS,
+    exchange_schedule,
+)
 from scenarios.cosim.master.native_loop import DONE, UNIT_ERROR, NativeLoop, run_block
 from scenarios.cosim.master.recorder import Recorder
 from scenarios.cosim.master.records import (
@@ -167,6 +176,12 @@ class CoSimulation:
         self._currents = np.array([(column(x), column(y)) for x, y in system.currents],
                                   dtype=np.intp).reshape(-1, 2)
         self._stop_requested = False
+        #: the exchange of a macro step, rows (operation, position in order)
+        self._schedule = exchange_schedule(len(settings.order), settings.coupling)
+        #: the schedule for the Python loop: (operation, handle, inputs, outputs, gather)
+        self._operations = [
+            (op, handles[u], self.inputs[u], self.outputs[u], self._gather_index[u])
+            for op, u in ((op, settings.order[j]) for op, j in self._schedule.tolist())]
         #: every unit an FMU: the exchange of a step in one C call (None: Python's loop)
         self._exchange: FMIExchange | None = None
         lib = exchange_library() if all(
@@ -176,7 +191,7 @@ class CoSimulation:
             self._exchange = FMIExchange(
                 lib, [handles[u] for u in order], [self.inputs[u] for u in order],
                 [self.outputs[u] for u in order], [self._gather_index[u] for u in order],
-                self._bus, settings.coupling == "jacobi")
+                self._bus, self._schedule)
 
     def _variable(self, unit: str, variable: str, causality: str) -> int:
         spec = self.system.units[unit]
@@ -315,27 +330,19 @@ class CoSimulation:
         s = self.settings
         t = s.start_time_s + (k - 1) * s.step_s
         self.signals(t, self.outputs["operation"].values)
-        order = s.order
         if self._exchange is not None:
             self._exchange.step(t, s.step_s)
-        elif s.coupling == "jacobi":
-            for unit in order:
-                self._gather(unit)
-                self.handles[unit].set_real(self.inputs[unit])
-            for unit in order:
-                self.handles[unit].do_step(t, s.step_s)
-            for unit in order:
-                self.handles[unit].get_real(self.outputs[unit])
         else:
-            for unit in order:
-                handle, outputs = self.handles[unit], self.outputs[unit]
-                self._gather(unit)
-                handle.set_real(self.inputs[unit])
-                handle.do_step(t, s.step_s)
-                handle.get_real(outputs)
-                values = outputs.values
-                if not math.isfinite(values.dot(values)):
-                    break  # a NaN goes no further than the unit that made it
+            for op, handle, inputs, outputs, gather in self._operations:
+                if op == SET_INPUTS:
+                    self._bus.take(gather, out=inputs.values)
+                    handle.set_real(inputs)
+                elif op == DO_STEP:
+                    handle.do_step(t, s.step_s)
+                elif op == GET_OUTPUTS:
+                    handle.get_real(outputs)
+                elif not math.isfinite(outputs.values.dot(outputs.values)):
+                    break  # STOP_IF_NOT_FINITE
         self._judge(s.start_time_s + k * s.step_s, state)
 
     def _judge(self, t_end: float, state: _RunState) -> None:

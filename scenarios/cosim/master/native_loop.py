@@ -5,12 +5,14 @@ With the native backend each macro step of
 calls (gathers, unit calls, supervision), far more than the arithmetic. When every unit
 is a built-in one run in process (one DualRotor, the AMBs, one Controller) and nothing
 must run between steps (no real-time pacer), the master hands the steps to
-:func:`run_block` instead: the same algorithm — the operation signals
-(:func:`operation_values`), Gauss-Seidel or Jacobi over the system's bus indices, the
-units' own compiled kernels, the supervision, the recording — in one compiled loop (a
-speed change refactorises the rotor's Newmark operator inside it,
-:mod:`rotor_fe.newmark_lu`). It stops early (and the master takes over) at a verdict or
-at the block's end (every 1000 steps, for the progress bar and an interrupt). The
+:func:`run_block` instead: the same algorithm, from the same definitions — the operation
+signals (:func:`~scenarios.cosim.master.operation_signals.operation_values`), the
+master's exchange schedule (:mod:`~scenarios.cosim.master.exchange_schedule`:
+Gauss-Seidel or Jacobi) over the system's bus indices, the units' own compiled kernels,
+the supervision (:func:`~scenarios.cosim.master.supervision.supervise`), the recording —
+in one compiled loop (a speed change refactorises the rotor's Newmark operator inside
+it, :mod:`rotor_fe.newmark_lu`). It stops early (and the master takes over) at a verdict
+or at the block's end (every 1000 steps, for the progress bar and an interrupt). The
 results are the generic loop's, bit for bit (tests).
 """
 
@@ -32,6 +34,7 @@ from fmus.amb_unit import AMBUnit
 from fmus.controller_unit import ControllerUnit
 from fmus.dual_rotor_unit import DualRotorUnit
 from fmus.rotor_unit_kernel import rotor_unit_step
+from scenarios.cosim.master.exchange_schedule import DO_STEP, GET_OUTPUTS, SET_INPUTS
 from scenarios.cosim.master.operation_signals import operation_values
 from scenarios.cosim.master.supervision import GO_ON, NON_FINITE, SATURATED, TOUCHDOWN, supervise
 from scenarios.cosim.system.description import OPERATION_SIGNALS
@@ -69,8 +72,8 @@ def _step_unit(u: int, kind: NDArray[np.int64], slot: NDArray[np.int64], reals: 
 
 
 @njit(cache=True)
-def run_block(k0: int, k1: int, h: float, t0: float, jacobi: bool, bus: NDArray[np.float64],
-              op_params: NDArray[np.float64], order: NDArray[np.int64],
+def run_block(k0: int, k1: int, h: float, t0: float, schedule: NDArray[np.int32],
+              bus: NDArray[np.float64], op_params: NDArray[np.float64],
               kind: NDArray[np.int64], slot: NDArray[np.int64], reals: Any,
               n_in: NDArray[np.int64], gather: NDArray[np.intp], in_vr: NDArray[np.intp],
               n_out: NDArray[np.int64], out_at: NDArray[np.intp], out_vr: NDArray[np.intp],
@@ -85,51 +88,37 @@ def run_block(k0: int, k1: int, h: float, t0: float, jacobi: bool, bus: NDArray[
               ) -> tuple[int, int, int]:
     """Macro steps k0 ... k1 - 1 (each from t0 + (k - 1) h); see the module doc.
 
-    Returns ``(next k, event, where)``: event :data:`DONE` (k = k1) or why it stopped
-    after step k (``where`` the unit or the AMB concerned; :data:`SATURATED` only the
-    first time).
+    Each step walks ``schedule`` (the master's
+    :func:`~scenarios.cosim.master.exchange_schedule.exchange_schedule`), mapping its
+    operations to the units' arrays and kernels. Returns ``(next k, event, where)``:
+    event :data:`DONE` (k = k1) or why it stopped after step k (``where`` the unit or the
+    AMB concerned; :data:`SATURATED` only the first time).
     """
     for k in range(k0, k1):
         t = t0 + (k - 1) * h
         operation_values(t, op_params, bus[0:N_OPERATION])
         failed = -1
-        status = 0
-        if jacobi:
-            for j in range(order.size):
-                u = order[j]
-                values = reals[u]
+        for s in range(schedule.shape[0]):
+            op, u = schedule[s, 0], schedule[s, 1]
+            values = reals[u]
+            if op == SET_INPUTS:
                 for m in range(n_in[u]):
                     values[in_vr[u, m]] = bus[gather[u, m]]
-            for j in range(order.size):
-                status = _step_unit(order[j], kind, slot, reals, rotor, amb_in, amb_out,
-                                    amb_linear, amb_consts, amb_cache, amb_tol, ctrl, t, h)
-                if status != 0:
-                    failed = order[j]
-                    break
-            if failed < 0:
-                for j in range(order.size):
-                    u = order[j]
-                    values = reals[u]
-                    for m in range(n_out[u]):
-                        bus[out_at[u] + m] = values[out_vr[u, m]]
-        else:
-            for j in range(order.size):
-                u = order[j]
-                values = reals[u]
-                for m in range(n_in[u]):
-                    values[in_vr[u, m]] = bus[gather[u, m]]
-                status = _step_unit(u, kind, slot, reals, rotor, amb_in, amb_out, amb_linear,
-                                    amb_consts, amb_cache, amb_tol, ctrl, t, h)
-                if status != 0:
+            elif op == DO_STEP:
+                if _step_unit(u, kind, slot, reals, rotor, amb_in, amb_out, amb_linear,
+                              amb_consts, amb_cache, amb_tol, ctrl, t, h) != 0:
                     failed = u
                     break
-                square = 0.0  # the generic loop's test: the outputs' dot product
+            elif op == GET_OUTPUTS:
                 for m in range(n_out[u]):
-                    v = values[out_vr[u, m]]
-                    bus[out_at[u] + m] = v
+                    bus[out_at[u] + m] = values[out_vr[u, m]]
+            else:  # STOP_IF_NOT_FINITE: the generic loop's test, the outputs' dot product
+                square = 0.0
+                for m in range(n_out[u]):
+                    v = bus[out_at[u] + m]
                     square += v * v
                 if not math.isfinite(square):
-                    break  # a NaN goes no further than the unit that made it
+                    break
         if failed >= 0:
             return k, UNIT_ERROR, failed
         t_end = t0 + k * h
@@ -204,8 +193,7 @@ class NativeLoop:
         #: the master's positional arguments of run_block, built at its first block
         self.block_call: list[Any] | None = None
         self.args = dict(
-            h=s.step_s, t0=s.start_time_s, jacobi=s.coupling == "jacobi", bus=master._bus,
-            order=np.arange(len(units), dtype=np.int64),
+            h=s.step_s, t0=s.start_time_s, schedule=master._schedule, bus=master._bus,
             kind=np.array(kinds, dtype=np.int64), slot=np.array(slot, dtype=np.int64),
             reals=tuple(u.real for u in units),
             n_in=np.array([len(r) for r in in_vr], dtype=np.int64), gather=_padded(gather),
