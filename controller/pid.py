@@ -27,7 +27,6 @@ source axis by axis (no compiled code: the reference path), the compiled board
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -145,9 +144,14 @@ def state_matrix(state: PIDState) -> NDArray[np.float64]:
     return np.vstack([state.integral_v, state.derivative_v, state.previous_error_v, started])
 
 
-def _flat(a: np.ndarray) -> Any:
-    """``a`` indexed by one flat index, writing through (a view, or its ``flat``)."""
-    return a.reshape(-1) if a.flags.c_contiguous else a.flat
+def _values(a: np.ndarray) -> list[float]:
+    """``a``'s values as Python floats, flat (the rules run fastest on those)."""
+    return a.ravel().tolist()
+
+
+def _store(a: np.ndarray, values: list[float]) -> None:
+    """Write the flat ``values`` back into ``a`` (any shape)."""
+    a[...] = np.reshape(values, a.shape)
 
 
 def pid_update(
@@ -173,11 +177,14 @@ def pid_update(
     c = [getattr(coeffs, name) for name in COEFFICIENTS]
     first = not state.started
     state.started = True
-    integral, derivative = _flat(state.integral_v), _flat(state.derivative_v)
-    previous, out = _flat(state.previous_error_v), _flat(out_current_a)
-    error = error_v.reshape(-1)
-    for k in range(error.size):
-        out[k] = _pid_axis(c, integral, derivative, previous, k, float(error[k]), first)
+    integral, derivative = _values(state.integral_v), _values(state.derivative_v)
+    previous, error = _values(state.previous_error_v), _values(error_v)
+    out = [_pid_axis(c, integral, derivative, previous, k, e, first)
+           for k, e in enumerate(error)]
+    _store(state.integral_v, integral)
+    _store(state.derivative_v, derivative)
+    _store(state.previous_error_v, previous)
+    _store(out_current_a, out)
 
 
 def next_sample_law(
@@ -217,11 +224,12 @@ def next_sample_law(
         Receives G (A/m), same shape.
     """
     c = [getattr(coeffs, name) for name in COEFFICIENTS]
-    integral, derivative = _flat(state.integral_v), _flat(state.derivative_v)
-    previous = _flat(state.previous_error_v)
-    bias, gain = _flat(out_bias_a), _flat(out_gain_a_m)
-    for k in range(out_bias_a.size):
-        bias[k], gain[k] = _pid_axis_law(c, integral, derivative, previous, k, state.started)
+    integral, derivative = _values(state.integral_v), _values(state.derivative_v)
+    previous = _values(state.previous_error_v)
+    laws = [_pid_axis_law(c, integral, derivative, previous, k, state.started)
+            for k in range(len(integral))]
+    _store(out_bias_a, [bias for bias, _ in laws])
+    _store(out_gain_a_m, [gain for _, gain in laws])
 
 
 class DiscretePID:

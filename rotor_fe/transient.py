@@ -58,8 +58,8 @@ class RotorAngle:
 
     The rule is :func:`rotor_fe.step_kernel.rotor_angle_advance`, the compiled step's;
     this class runs that function's Python source (``.py_func``: no compiled code, the
-    reference path) on its own state array :attr:`state`
-    (:func:`rotor_fe.step_kernel.angle_state`).
+    reference path) on its own state :attr:`state`, a list of Python floats laid out as
+    :func:`rotor_fe.step_kernel.angle_state`.
 
     Parameters
     ----------
@@ -74,7 +74,8 @@ class RotorAngle:
         anchor = math.fmod(angle0_rad, _TWO_PI)
         #: anchor angle (rad), speed (rad/s), angular acceleration (rad/s^2), angle (rad),
         #: anchor step
-        self.state = angle_state(anchor, float(omega0_rad_s), 0.0, anchor, 0)
+        self.state: list[float] = angle_state(anchor, float(omega0_rad_s), 0.0, anchor,
+                                              0).tolist()
 
     @property
     def _anchor_angle(self) -> float:
