@@ -69,7 +69,9 @@ from scenarios.cosim.master.supervision import (
     SATURATED,
     TOUCHDOWN,
     journal_beyond_clearance,
+    saturation_verdict,
     supervise,
+    touchdown_verdict,
 )
 from scenarios.cosim.system.connection_checks import check_connections
 from scenarios.cosim.system.description import (
@@ -357,8 +359,9 @@ class CoSimulation:
         elif event == TOUCHDOWN:
             verdict = self._touchdown_verdict(where, t_end)
         elif event == SATURATED:
-            state.saturation = state.saturation or self._saturation_verdict(
-                where, t_end, float(state.saturated_since[where]))
+            state.saturation = state.saturation or saturation_verdict(
+                where, t_end, float(state.saturated_since[where]), self.settings.current_limit_a,
+                self.settings.saturation_hold_s)
         state.verdict = verdict
 
     def _native_block(self, native: NativeLoop, k: int, state: _RunState, recorder: Recorder,
@@ -422,14 +425,5 @@ class CoSimulation:
 
     def _touchdown_verdict(self, a: int, t: float) -> Verdict:
         ix, iy = self._journals[a]
-        r, limit = math.hypot(self._bus[ix], self._bus[iy]), self.settings.clearance_m
-        return Verdict("touchdown", t, f"AMB {a + 1}",
-                       f"touchdown at t = {t:.4f} s on AMB {a + 1}: journal displacement "
-                       f"{r * 1e3:.3f} mm > clearance {limit * 1e3:.3f} mm")
-
-    def _saturation_verdict(self, a: int, t: float, since: float) -> Verdict:
-        s = self.settings
-        return Verdict("current saturated", t, f"AMB {a + 1}",
-                       f"control current of AMB {a + 1} held at its limit "
-                       f"{s.current_limit_a:g} A from t = {since:.4f} s for "
-                       f"{s.saturation_hold_s:g} s")
+        return touchdown_verdict(a, t, math.hypot(self._bus[ix], self._bus[iy]),
+                                 self.settings.clearance_m)

@@ -14,8 +14,9 @@ output, operation signals first) at the step's end ``t_end`` (s):
 :func:`supervise` is that rule, compiled with numba: the generic master calls it once per
 step (:meth:`~scenarios.cosim.master.co_simulation.CoSimulation.run`), and the compiled
 native loop (:func:`~scenarios.cosim.master.native_loop.run_block`) calls it inside its
-loop, so both loops judge alike by construction. Turning an event into a verdict's
-message stays with the master.
+loop, so both loops judge alike by construction. :func:`touchdown_verdict` and
+:func:`saturation_verdict` word the events as verdicts (a non-finite output's verdict
+names the unit and variable: the master's, which knows the ports).
 """
 
 from __future__ import annotations
@@ -26,8 +27,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from scenarios.cosim.master.records import Verdict
+
 __all__ = ["GO_ON", "NON_FINITE", "SATURATED", "TOUCHDOWN", "journal_beyond_clearance",
-           "supervise"]
+           "saturation_verdict", "supervise", "touchdown_verdict"]
 
 #: What :func:`supervise` found (``where``: the journal or bearing, 0-based).
 GO_ON, NON_FINITE, TOUCHDOWN, SATURATED = range(4)
@@ -91,3 +94,20 @@ def supervise(bus: NDArray[np.float64], n_row: int, journals: NDArray[np.intp],
         elif t_end - since[a] >= hold_s:
             return SATURATED, a
     return GO_ON, -1
+
+
+def touchdown_verdict(journal: int, t: float, displacement_m: float,
+                      clearance_m: float) -> Verdict:
+    """``touchdown`` of ``journal`` (0-based) at ``t`` (s), its displacement (m) named."""
+    return Verdict("touchdown", t, f"AMB {journal + 1}",
+                   f"touchdown at t = {t:.4f} s on AMB {journal + 1}: journal displacement "
+                   f"{displacement_m * 1e3:.3f} mm > clearance {clearance_m * 1e3:.3f} mm")
+
+
+def saturation_verdict(bearing: int, t: float, since_s: float, limit_a: float,
+                       hold_s: float) -> Verdict:
+    """``current saturated`` of ``bearing`` (0-based) at ``t`` (s), at its limit (A) since
+    ``since_s`` (s) for the hold time ``hold_s`` (s)."""
+    return Verdict("current saturated", t, f"AMB {bearing + 1}",
+                   f"control current of AMB {bearing + 1} held at its limit {limit_a:g} A "
+                   f"from t = {since_s:.4f} s for {hold_s:g} s")
