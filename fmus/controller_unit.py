@@ -24,8 +24,14 @@ import math
 import numpy as np
 
 from controller.parameters import PIDParameters
-from controller.pid import PIDCoefficients, PIDState, next_sample_law, pid_update
-from controller.pid_kernel import coefficient_vector, state_matrix
+from controller.pid import (
+    PIDCoefficients,
+    PIDState,
+    coefficient_vector,
+    next_sample_law,
+    pid_update,
+    state_matrix,
+)
 from fmus.controller_unit_kernel import controller_unit_start, controller_unit_step
 from fmus.ports import CoSimUnit, Port, UnitParameterError, input_, output, parameter
 

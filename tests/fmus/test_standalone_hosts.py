@@ -82,7 +82,7 @@ def test_standalone_system_in_the_c_host_equals_the_pythonfmu_system(
 def test_the_standalone_ssp_in_libcosim_equals_the_pythonfmu_ssp(tmp_path):
     """Jacobi (libcosim's algorithm), Fig. 9, NMCM, 0.1 s; the package of standalone FMUs
     needs no Python in libcosim's process."""
-    from scenarios.cosim.libcosim_engine import run_libcosim
+    from scenarios.cosim.ssp.libcosim_engine import run_libcosim
     from scenarios.runs.ssp_export import export_ssp
 
     scenario = _figure("fig9_unloaded.toml", "nmcm", stop_s=0.1, coupling="jacobi")
