@@ -29,9 +29,9 @@ from numpy.typing import NDArray
 from amb_nmcm.circuit_tangent import TANGENT_CACHE_SIZE, bearing_outputs
 from amb_nmcm.linear_law import LinearForceLaw, linear_outputs
 from amb_nmcm.nmcm_law import NMCMForceLaw
-from controller.pid_kernel import pid_samples
 from fmus.amb_unit import AMBUnit
 from fmus.controller_unit import ControllerUnit
+from fmus.controller_unit_kernel import controller_unit_step
 from fmus.dual_rotor_unit import DualRotorUnit
 from fmus.rotor_unit_kernel import rotor_unit_step
 from scenarios.cosim.master.exchange_schedule import DO_STEP, GET_OUTPUTS, SET_INPUTS
@@ -67,7 +67,7 @@ def _step_unit(u: int, kind: NDArray[np.int64], slot: NDArray[np.int64], reals: 
             return linear_outputs(reals[u], amb_in, amb_out, c[0], c[1], c[2], c[3], c[4])
         return bearing_outputs(reals[u], amb_in, amb_out, amb_consts[a], amb_cache[a],
                                amb_tol[a, 0], amb_tol[a, 1])
-    pid_samples(*ctrl, t, h)
+    controller_unit_step(*ctrl, t, h)
     return 0
 
 
@@ -248,11 +248,13 @@ class NativeLoop:
     def sync_in(self, since: list[float]) -> None:
         """Take the state the generic loop left (controller samples, saturation)."""
         self.controller._counter[0] = self.controller._samples
+        self.controller._counter[1] = 1 if self.controller._one_sample_per_step else 0
         self.since[:] = since
 
     def sync_out(self, since: list[float]) -> None:
         """Hand the state back (the controller's sample count, the rotor's step count,
         the saturation clocks)."""
         self.controller._samples = int(self.controller._counter[0])
+        self.controller._one_sample_per_step = bool(self.controller._counter[1])
         self.rotor.stepper.integrator.step_count = int(self.rotor._counters[0])
         since[:] = self.since.tolist()
