@@ -23,24 +23,27 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from fmus.amb_unit import AMBUnit, amb_parameter_values
 from fmus.controller_unit import ControllerUnit
 from fmus.dual_rotor_unit import DualRotorUnit, rotor_unbalance
-from fmus.model_data.model import MSDSModel
+from fmus.model_data.model import MSDSModel, load_model
 from fmus.model_data.records import ModelFileError
 from fmus.ports import CoSimUnit
-from scenarios.cosim.native_loop import operation_values
-from scenarios.cosim.system_description import SystemDescription, UnitSpec
-from scenarios.cosim.udp_controller import UDPControllerHandle
-from scenarios.cosim.unit_handles import FMUHandle, NativeHandle, UnitHandle, VariableInfo
+from scenarios.cosim.fmi.fmu_handle import FMUHandle
+from scenarios.cosim.handles.unit_handle import NativeHandle, UnitHandle, VariableInfo
+from scenarios.cosim.master.operation_signals import (
+    INJECTION_NONE,
+    operation_parameters,
+    operation_values,
+)
+from scenarios.cosim.system.description import SystemDescription, UnitSpec
+from scenarios.cosim.udp.controller_handle import UDPControllerHandle
 from scenarios.runs.scenario_file import INJECTION_AXES, InjectionSettings, Scenario
 
 __all__ = ["OperationSignalSettings", "build_needed_fmus", "check_fmu_files",
            "check_udp_addresses", "close_all", "fmu_variables", "open_units",
            "operation_signal_settings", "operation_signals", "role_parameters",
-           "start_speeds", "unit_fmus", "unit_parameter_values"]
+           "server_parameters", "start_speeds", "unit_fmus", "unit_parameter_values"]
 
 _NATIVE: dict[str, type[CoSimUnit]] = {
     "DualRotor": DualRotorUnit, "AMB": AMBUnit, "Controller": ControllerUnit,
@@ -80,6 +83,14 @@ def role_parameters(role: str, model: MSDSModel, scenario: Scenario,
             "sample_time": pid.sample_time_s,
         }
     return {}
+
+
+def server_parameters(scenario: Scenario) -> dict[str, Any]:
+    """The built-in Controller's parameters for ``scenario`` behind the UDP link
+    (:mod:`scenarios.cosim.udp.controller_server`; names of :class:`ControllerUnit`:
+    ``kp``, ``ki``, ``kd``, ..., ``sample_time`` in s)."""
+    model = load_model(scenario.model_path())
+    return role_parameters("controller", model, scenario, "nmcm")
 
 
 def controller_parameters(model: MSDSModel, scenario: Scenario) -> Any:
@@ -168,27 +179,27 @@ class OperationSignals:
     the injected sine d_<axis>(t) (m).
 
     Called as ``signals(t, out)``; :attr:`params` are the compiled
-    :func:`scenarios.cosim.native_loop.operation_values`'s, which both the master's
-    loops evaluate.
+    :func:`scenarios.cosim.master.operation_signals.operation_values`'s (the record
+    :data:`~scenarios.cosim.master.operation_signals.OPERATION_PARAMETERS`), which both
+    the master's loops evaluate.
     """
 
     def __init__(self, settings: OperationSignalSettings) -> None:
-        s = settings
+        s, injection = settings, settings.injection
         run_up = s.run_up_to_rad_s is not None
-        self.params = np.array([s.omega_inner_rad_s, s.speed_ratio, 1.0 if run_up else 0.0,
-                                s.run_up_to_rad_s if run_up else 0.0, s.run_up_start_s,
-                                s.run_up_time_s, s.load_force_n, s.load_start_s,
-                                s.load_ramp_time_s, *_injection_params(s.injection)])
+        axis = INJECTION_AXES.index(injection.axis) if injection.axis else INJECTION_NONE
+        self.params = operation_parameters(
+            omega_inner_rad_s=s.omega_inner_rad_s, speed_ratio=s.speed_ratio,
+            run_up=1.0 if run_up else 0.0, run_up_to_rad_s=s.run_up_to_rad_s if run_up else 0.0,
+            run_up_start_s=s.run_up_start_s, run_up_time_s=s.run_up_time_s,
+            load_force_n=s.load_force_n, load_start_s=s.load_start_s,
+            load_ramp_time_s=s.load_ramp_time_s, injection_axis=axis,
+            injection_amplitude_m=injection.amplitude_m,
+            injection_frequency_hz=injection.frequency_hz,
+            injection_start_s=injection.start_time_s)
 
     def __call__(self, t: float, out: Any) -> None:
         operation_values(t, self.params, out)
-
-
-def _injection_params(injection: InjectionSettings) -> list[float]:
-    """[axis index (-1 = none), amplitude (m), frequency (Hz), start (s)]."""
-    axis = INJECTION_AXES.index(injection.axis) if injection.axis else -1
-    return [float(axis), injection.amplitude_m, injection.frequency_hz,
-            injection.start_time_s]
 
 
 def operation_signals(scenario: Scenario, model: MSDSModel) -> OperationSignals:

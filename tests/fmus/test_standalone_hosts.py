@@ -151,7 +151,7 @@ def test_the_win64_binaries_under_wine_equal_the_linux64_ones(
 def test_the_standalone_ssp_in_libcosim_equals_the_pythonfmu_ssp(tmp_path):
     """Jacobi (libcosim's algorithm), Fig. 9, NMCM, 0.1 s; the package of standalone FMUs
     needs no Python in libcosim's process."""
-    from scenarios.cosim.libcosim_engine import run_libcosim
+    from scenarios.cosim.ssp.libcosim_engine import run_libcosim
     from scenarios.runs.ssp_export import export_ssp
 
     scenario = _figure("fig9_unloaded.toml", "nmcm", stop_s=0.1, coupling="jacobi")
