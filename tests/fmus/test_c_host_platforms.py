@@ -14,7 +14,7 @@ mingw-w64 or wine is missing. Checked here:
   OperationSignals' ``load_force``, whose half-cosine ramp calls ``cos`` from the
   platform's C library (glibc, wine's msvcrt), there within 1e-12 of the column's range;
 * the paced mode: the reported percentiles are those of the per-step log (numpy's
-  quantiles, :func:`scenarios.cosim.latency.percentiles_us`), the pacing stretches the
+  quantiles, :func:`scenarios.cosim.realtime.latency.percentiles_us`), the pacing stretches the
   run to at least (n - 1) h, and the CSV equals the unpaced run's;
 * a bad plan item ends the host with one line naming it.
 """
@@ -33,7 +33,7 @@ import pytest
 import fmus.gcc
 from fmus.example_fmus import build_operation_signals, build_pid_board, default_platforms
 from fmus.gcc import CompileError, compile_shared_library
-from scenarios.cosim.latency import percentiles_us
+from scenarios.cosim.realtime.latency import percentiles_us
 from tests.fmus.c_host import hosts
 from tests.fmus.c_host.hosts import CHost, HostUnavailableError, parse_report
 

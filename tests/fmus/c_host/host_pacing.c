@@ -12,7 +12,7 @@
 
 #include "host_platform.h"
 
-/* The quantiles reported, as scenarios.cosim.realtime.QUANTILES. */
+/* The quantiles reported, as scenarios.cosim.realtime.pacer.QUANTILES. */
 static const char *const QUANTILE_NAMES[] = {"median", "p99", "p999", "max"};
 static const double QUANTILES[] = {0.5, 0.99, 0.999, 1.0};
 #define N_QUANTILES 4

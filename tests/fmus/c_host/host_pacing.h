@@ -1,6 +1,6 @@
 /*
- * Step timing and real-time pacing of the C host, mirroring scenarios/cosim/realtime.py
- * (RealTimePacer, RealTimeReport) and scenarios/cosim/latency.py (percentiles_us).
+ * Step timing and real-time pacing of the C host, mirroring scenarios/cosim/realtime/pacer.py
+ * (RealTimePacer, RealTimeReport) and scenarios/cosim/realtime/latency.py (percentiles_us).
  *
  * Unpaced, every step's computation (wall time from its start to its end, the units'
  * SetReal/DoStep/GetReal; the CSV row is written after the end) is recorded. Paced
