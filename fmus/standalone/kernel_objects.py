@@ -20,7 +20,9 @@ into one and written as an object file per target triple with llvmlite (linux64:
 x86-64 CPU. The few runtime functions numba's code may call (its error path, the
 reference counts of arrays it never allocates here) are renamed ``msds_rt_*``; the
 C layer of the standalone FMUs defines them (``c/numba_runtime.c``), so the objects
-need no Python. ``OUT_DIR/kernels.json`` records the objects, the runtime symbols
+need no Python. So are ``hypot``, ``exp``, ``log`` and ``pow``, which the C layer binds
+on Linux to glibc's first version of each: the same functions, and the FMU runs on
+glibcs older than the builder's. ``OUT_DIR/kernels.json`` records the objects, the runtime symbols
 each needs and numba's version.
 """
 
@@ -40,6 +42,9 @@ __all__ = ["TARGETS", "compile_plan", "main", "wrapper_source"]
 TARGETS = {"linux64": "x86_64-unknown-linux-gnu", "win64": "x86_64-pc-windows-gnu"}
 #: Symbols of numba's runtime and of the Python C API its code may reference.
 _RUNTIME = re.compile(r'@"?((?:Py|_Py|numba_|NRT_)\w*|hypot)"?(?=[\s(,)*])')
+#: libm functions numba's code reaches through LLVM intrinsics, renamed for the C layer to
+#: bind them to glibc's oldest version of each (``c/numba_runtime.c``).
+_LIBM = re.compile(r"@llvm\.(exp|log|pow)\.f64\b")
 _DTYPES = {"float64": "np.float64", "int64": "np.int64", "intp": "np.intp", "bool": "np.bool_"}
 
 
@@ -88,6 +93,7 @@ def compile_plan(plan: list[dict[str, object]], out_dir: Path) -> dict[str, obje
         ir = ir.replace(f'@"{native}"', f"@{entry['symbol']}").replace(
             f"@{native}", f"@{entry['symbol']}")
         ir = _RUNTIME.sub(lambda m: f"@msds_rt_{m.group(1)}", ir)
+        ir = _LIBM.sub(lambda m: f"@msds_rt_{m.group(1)}", ir)
         module = llvm.parse_assembly(ir)
         if merged is None:
             merged = module

@@ -89,9 +89,17 @@ void msds_rt_NRT_MemInfo_call_dtor(void *meminfo) {
     record("the kernel released an array it does not own", NULL);
 }
 
-/* hypot for the kernels, bound on Linux to glibc's first version of it (GLIBC_2.2.5): the
- * default one, GLIBC_2.35, would make the FMU need glibc 2.35; both are the same function */
+/* hypot, exp, log and pow for the kernels, bound on Linux to glibc's first version of each
+ * (GLIBC_2.2.5): the default ones (hypot 2.35; exp, log, pow 2.29) would make the FMU need
+ * that glibc. The old versions are wrappers of the same functions (errno handling aside):
+ * the same results, bit for bit (tested against the pythonfmu FMUs). */
 #if defined(__linux__) && defined(__x86_64__)
 __asm__(".symver hypot,hypot@GLIBC_2.2.5");
+__asm__(".symver exp,exp@GLIBC_2.2.5");
+__asm__(".symver log,log@GLIBC_2.2.5");
+__asm__(".symver pow,pow@GLIBC_2.2.5");
 #endif
 double msds_rt_hypot(double x, double y) { return hypot(x, y); }
+double msds_rt_exp(double x) { return exp(x); }
+double msds_rt_log(double x) { return log(x); }
+double msds_rt_pow(double x, double y) { return pow(x, y); }
