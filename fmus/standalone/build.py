@@ -11,7 +11,14 @@ Python, numpy or a file outside the FMU.
 
 A platform whose compiler is missing is left out with a warning (``platforms`` lists what
 was built); a build is reused while the digest of everything that made it (the project's
-sources, the C layer, numba's, llvmlite's and the compilers' versions) is unchanged.
+sources, the C layer, numba's, llvmlite's and the compilers' versions, the parameters) is
+unchanged.
+
+**Parameters.** The model data are computed for the units' default parameters (the
+reference model), or for ``parameters`` (model identifier -> name -> value, e.g. a
+scenario's model file, PID gains, unbalance): they become the FMU's start values, and
+such a build goes to a folder of its own, named by their digest
+(:func:`parameters_dest`).
 """
 
 from __future__ import annotations
@@ -30,10 +37,16 @@ from xml.etree import ElementTree
 
 from fmus.gcc import fmi2_headers
 from fmus.standalone.model_data import write_model_data
-from fmus.standalone.unit_plans import UNITS, configurations, variables
+from fmus.standalone.unit_plans import (
+    CONFIGURATION_KEYS,
+    HONOURED,
+    UNITS,
+    configurations,
+    variables,
+)
 
-__all__ = ["COMPILERS", "StandaloneBuildError", "build_standalone_fmus", "built_platforms",
-           "default_dest", "standalone_paths"]
+__all__ = ["COMPILERS", "StandaloneBuildError", "baked_parameters", "build_standalone_fmus",
+           "built_platforms", "default_dest", "parameters_dest", "standalone_paths"]
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 _C_DIR = Path(__file__).resolve().parent / "c"
@@ -69,8 +82,9 @@ def _compiler_version(compiler: str) -> str:
     return done.stdout.splitlines()[0] if done.stdout else "unknown"
 
 
-def _digest() -> str:
-    """SHA-256 of what the FMUs are made of (sources, model files, tool versions)."""
+def _digest(parameters: dict[str, dict[str, object]] | None = None) -> str:
+    """SHA-256 of what the FMUs are made of (sources, model files, tool versions, the
+    parameters and the model files they name)."""
     import llvmlite
     import numba
 
@@ -84,11 +98,54 @@ def _digest() -> str:
     for version in (numba.__version__, llvmlite.__version__, sys.version,
                     *(_compiler_version(c) for c, _ in COMPILERS.values())):
         h.update(version.encode() + b"\0")
+    h.update(_parameters_digest(parameters).encode())
     return h.hexdigest()
 
 
-def _model_description(name: str, guid: str) -> bytes:
-    """The pythonfmu FMU's model description, made the standalone FMU's."""
+def _parameters_digest(parameters: dict[str, dict[str, object]] | None) -> str:
+    """SHA-256 of the parameters and of every model file a parameter names (with the
+    files it is based on): "" for none."""
+    if not parameters:
+        return ""
+    from fmus.model_data.records import model_files
+
+    h = hashlib.sha256(json.dumps(parameters, sort_keys=True).encode())
+    for values in parameters.values():
+        path = values.get("model_file")
+        if path:
+            for file in model_files(Path(str(path))):
+                h.update(Path(file).read_bytes())
+    return h.hexdigest()
+
+
+def baked_parameters(parameters: dict[str, dict[str, object]] | None
+                     ) -> dict[str, dict[str, object]]:
+    """The part of ``parameters`` a build is computed for: without the configuration keys,
+    the parameters honoured at run time and the values equal to the unit's defaults."""
+    baked: dict[str, dict[str, object]] = {}
+    for name, values in (parameters or {}).items():
+        unit_class, _ = UNITS[name]
+        defaults = {p.name: p.start for p in unit_class.ports}
+        skip = set(CONFIGURATION_KEYS[name]) | set(HONOURED[name])
+        kept = {k: v for k, v in values.items() if k not in skip and defaults.get(k) != v}
+        if kept:
+            baked[name] = kept
+    return baked
+
+
+def parameters_dest(parameters: dict[str, dict[str, object]] | None,
+                    root: Path | None = None) -> Path:
+    """Where the standalone FMUs for ``parameters`` are built: ``root`` (default
+    :func:`default_dest`) itself for the defaults, else its sub-folder named by their
+    digest."""
+    root = default_dest() if root is None else Path(root)
+    digest = _parameters_digest(parameters)
+    return root / digest[:16] if digest else root
+
+
+def _model_description(name: str, guid: str, parameters: dict[str, object]) -> bytes:
+    """The pythonfmu FMU's model description, made the standalone FMU's (the start values
+    of ``parameters`` replaced)."""
     from fmus import slave
 
     unit_class, _ = UNITS[name]
@@ -96,7 +153,10 @@ def _model_description(name: str, guid: str) -> bytes:
     text = _script_model_text(REPO_ROOT / "fmus" / f"{scripts[name]}.py")
     cls = type(name, (slave.UnitSlave,), {"unit_class": unit_class, "model_text": text,
                                           "__module__": __name__})
-    root = cls(instance_name=name, resources=None).to_xml()
+    instance = cls(instance_name=name, resources=None)
+    for key, value in parameters.items():
+        instance.unit.set(key, value)
+    root = instance.to_xml()
     root.set("guid", guid)
     root.set("generationTool", "msds build --standalone (numba kernels, C FMI layer)")
     root.set("description", text.split(" Runs Python code")[0] + " Standalone compiled "
@@ -174,8 +234,11 @@ def _link(platform: str, name: str, work: Path, objects: dict[str, object]) -> P
     return out
 
 
-def _build_one(name: str, dest: Path, digest: str) -> tuple[Path, list[str]]:
-    configs, table = configurations(name)
+def _build_one(name: str, dest: Path, digest: str, parameters: dict[str, object]
+               ) -> tuple[Path, list[str]]:
+    configs, table = configurations(name, parameters)
+    keys = CONFIGURATION_KEYS[name]
+    parameters = {k: v for k, v in parameters.items() if k not in keys}
     unit_class, _ = UNITS[name]
     guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"msds-standalone/{name}/{digest}"))
     with tempfile.TemporaryDirectory(prefix=f"msds_standalone_{name}_") as tmp:
@@ -183,14 +246,14 @@ def _build_one(name: str, dest: Path, digest: str) -> tuple[Path, list[str]]:
         objects = _kernel_objects(table.entries, work)
         _kernel_table(table.entries, work / "kernel_table.c")
         data = work / "model_data.bin"
-        write_model_data(data, guid, name, variables(unit_class), configs)
+        write_model_data(data, guid, name, variables(unit_class, parameters), configs)
         binaries = {p: _link(p, name, work, objects) for p in COMPILERS}
         built = [p for p, b in binaries.items() if b is not None]
         if not built:
             raise StandaloneBuildError(f"{name}: no C compiler found for any platform")
         partial = dest / f".{name}.{os.getpid()}.{uuid.uuid4().hex}.part"
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
-            fmu.writestr("modelDescription.xml", _model_description(name, guid))
+            fmu.writestr("modelDescription.xml", _model_description(name, guid, parameters))
             for platform, binary in binaries.items():
                 if binary is not None:
                     fmu.write(binary, f"binaries/{platform}/{binary.name}")
@@ -210,17 +273,23 @@ def built_platforms(dest: Path | None = None) -> dict[str, list[str]]:
         return {}
 
 
-def build_standalone_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]:
+def build_standalone_fmus(dest: Path | None = None, force: bool = False,
+                          parameters: dict[str, dict[str, object]] | None = None
+                          ) -> dict[str, Path]:
     """Build (or reuse) the three standalone FMUs in ``dest``; their paths by name.
+
+    ``parameters``: model identifier -> parameter name -> value the model data are
+    computed for (module doc); ``dest`` defaults to :func:`parameters_dest` of them.
 
     Raises
     ------
     StandaloneBuildError
         If a step fails (with the compiler's or numba's last lines).
     """
-    dest = default_dest() if dest is None else Path(dest)
+    parameters = baked_parameters(parameters)
+    dest = parameters_dest(parameters) if dest is None else Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
-    digest = _digest()
+    digest = _digest(parameters)
     paths = standalone_paths(dest)
     manifest_path = dest / _MANIFEST
     if not force and manifest_path.is_file() and all(p.is_file() for p in paths.values()):
@@ -231,7 +300,7 @@ def build_standalone_fmus(dest: Path | None = None, force: bool = False) -> dict
             pass
     platforms = {}
     for name in UNITS:
-        _, built = _build_one(name, dest, digest)
+        _, built = _build_one(name, dest, digest, dict((parameters or {}).get(name, {})))
         platforms[name] = built
     manifest = {"digest": digest, "platforms": platforms}
     manifest_path.write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")

@@ -29,8 +29,8 @@ from fmus.model_description import DEFAULT_STEP_S
 from fmus.ports import CoSimUnit
 from fmus.standalone.model_data import Buffer, Configuration, Entry, Variable
 
-__all__ = ["UNITS", "AsScalar", "Clock", "FromVariable", "KernelTable", "Scalar",
-           "configurations", "variables"]
+__all__ = ["CONFIGURATION_KEYS", "HONOURED", "UNITS", "AsScalar", "Clock", "FromVariable",
+           "KernelTable", "Scalar", "configurations", "variables"]
 
 
 @dataclass(frozen=True)
@@ -157,10 +157,30 @@ def _entry(table: KernelTable, buffers: _Buffers, kernel: Callable[..., Any] | N
     return Entry(index, tuple((p[0], p[1]) for p in parts), dict(status_text or {}))
 
 
-def variables(unit_class: type[CoSimUnit]) -> list[Variable]:
-    """The FMI variables of a unit, in value-reference order (as its pythonfmu FMU)."""
-    return [Variable(p.name, p.kind, p.causality, p.fmi_variability, p.start)
-            for p in unit_class.ports]
+#: Parameters each configuration sets itself (they select the configuration).
+CONFIGURATION_KEYS = {"DualRotor": ("amb_coupling",), "AMB": ("model",), "Controller": ()}
+#: Parameters the kernels read when initialisation ends (:class:`FromVariable`): honoured
+#: at run time, so not part of what a build is computed for.
+HONOURED = {"DualRotor": ("newmark_gamma", "newmark_beta", "substeps", "speed_tolerance"),
+            "AMB": ("tangent_tolerance_m", "tangent_tolerance_a"), "Controller": ()}
+
+Parameters = dict[str, float | int | bool | str]
+
+
+def variables(unit_class: type[CoSimUnit], parameters: Parameters | None = None
+              ) -> list[Variable]:
+    """The FMI variables of a unit, in value-reference order (as its pythonfmu FMU), the
+    start values of ``parameters`` (name -> value) replaced."""
+    parameters = parameters or {}
+    return [Variable(p.name, p.kind, p.causality, p.fmi_variability,
+                     parameters.get(p.name, p.start)) for p in unit_class.ports]
+
+
+def _new(unit_class: type[CoSimUnit], parameters: Parameters) -> CoSimUnit:
+    unit = unit_class()
+    for name, value in parameters.items():
+        unit.set(name, value)
+    return unit
 
 
 def _replace(args: tuple, at: int, value: object) -> tuple:
@@ -173,12 +193,12 @@ _OPERATING_POINT = {1: "a journal position or control current is not finite",
                     2: "the journal touches the bearing: its eccentricity reaches the air gap"}
 
 
-def _amb(table: KernelTable, model: str) -> Configuration:
+def _amb(table: KernelTable, model: str, parameters: Parameters) -> Configuration:
     from amb_nmcm.circuit_tangent import bearing_outputs
     from amb_nmcm.fem_map_kernel import fem_map_outputs
     from amb_nmcm.linear_law import linear_outputs
 
-    unit = AMBUnit()
+    unit = _new(AMBUnit, parameters)
     unit.set("model", model)
     unit.initialise(0.0, None)
     buffers = _Buffers(unit)
@@ -204,10 +224,10 @@ def _amb(table: KernelTable, model: str) -> Configuration:
                          calculated, tuple(buffers.buffers), (entry, None, entry))
 
 
-def _controller(table: KernelTable) -> Configuration:
+def _controller(table: KernelTable, parameters: Parameters) -> Configuration:
     from fmus.controller_unit_kernel import controller_unit_start, controller_unit_step
 
-    unit = ControllerUnit()
+    unit = _new(ControllerUnit, parameters)
     unit.initialise(0.0, None)
     buffers = _Buffers(unit)
     unit._counter[:] = 0
@@ -219,10 +239,10 @@ def _controller(table: KernelTable) -> Configuration:
     return Configuration("pid", {}, False, {}, tuple(buffers.buffers), (init, None, step))
 
 
-def _rotor(table: KernelTable, coupling: str) -> Configuration:
+def _rotor(table: KernelTable, coupling: str, parameters: Parameters) -> Configuration:
     from fmus.rotor_unit_kernel import STATUS_TEXT, rotor_unit_start, rotor_unit_step
 
-    unit = DualRotorUnit()
+    unit = _new(DualRotorUnit, parameters)
     unit.set("amb_coupling", coupling)
     unit.initialise(0.0, None)
     unit.do_step(0.0, DEFAULT_STEP_S)  # builds the stepper and the kernels' arrays
@@ -247,16 +267,27 @@ def _rotor(table: KernelTable, coupling: str) -> Configuration:
 
 
 #: Model identifier -> (unit class, configurations builder).
-UNITS: dict[str, tuple[type[CoSimUnit], Callable[[KernelTable], list[Configuration]]]] = {
-    "DualRotor": (DualRotorUnit, lambda t: [_rotor(t, c) for c in ("jacobian", "force")]),
-    "AMB": (AMBUnit, lambda t: [_amb(t, m) for m in ("nmcm", "linear", "fem-map")]),
-    "Controller": (ControllerUnit, lambda t: [_controller(t)]),
+UNITS: dict[str, tuple[type[CoSimUnit],
+                       Callable[[KernelTable, Parameters], list[Configuration]]]] = {
+    "DualRotor": (DualRotorUnit,
+                  lambda t, p: [_rotor(t, c, p) for c in ("jacobian", "force")]),
+    "AMB": (AMBUnit, lambda t, p: [_amb(t, m, p) for m in ("nmcm", "linear", "fem-map")]),
+    "Controller": (ControllerUnit, lambda t, p: [_controller(t, p)]),
 }
 
 
-def configurations(model_identifier: str) -> tuple[list[Configuration], KernelTable]:
-    """The configurations of one FMU and its kernel table."""
+def configurations(model_identifier: str, parameters: Parameters | None = None
+                   ) -> tuple[list[Configuration], KernelTable]:
+    """The configurations of one FMU and its kernel table; ``parameters`` (name ->
+    value) are set on the unit first: the values the model data are computed for."""
     table = KernelTable()
-    _, build = UNITS[model_identifier]
-    return build(table), table
-
+    unit_class, build = UNITS[model_identifier]
+    keys = CONFIGURATION_KEYS[model_identifier]
+    fixed = {k: v for k, v in (parameters or {}).items() if k not in keys}
+    configs = build(table, fixed)
+    names = [p.name for p in unit_class.ports]
+    read = {names[b.source_vr] for c in configs for b in c.buffers if b.role == "variable"}
+    if read != set(HONOURED[model_identifier]):  # the table above must say what is read
+        raise RuntimeError(f"{model_identifier}: the kernels read {sorted(read)}, HONOURED "
+                           f"says {sorted(HONOURED[model_identifier])}")
+    return configs, table

@@ -251,9 +251,7 @@ def build_needed_fmus(system: SystemDescription, backend: str,
     if backend == "fmu" or folder in external:
         build_fmus(fmu_dir)
     if backend == "standalone":
-        from fmus.standalone.build import build_standalone_fmus
-
-        build_standalone_fmus()
+        pass  # built for the scenario's parameters when the units open (open_units)
 
 
 def check_fmu_files(system: SystemDescription, scenario: Scenario) -> None:
@@ -403,6 +401,42 @@ def unit_fmus(system: SystemDescription, scenario: Scenario,
     return found
 
 
+def standalone_fmus(system: SystemDescription, scenario: Scenario, model: MSDSModel,
+                    amb_model: str, root: Path | None = None) -> dict[str, Path]:
+    """The standalone FMUs computed for the parameters the built-in units of ``system``
+    take in ``scenario`` (built once per distinct set, :mod:`fmus.standalone.build`).
+
+    Raises
+    ------
+    ModelFileError
+        Two units of one FMU that need different values of a parameter the standalone
+        FMU fixes at build time (one line naming both and the parameter).
+    """
+    from fmus.standalone.build import (
+        baked_parameters,
+        build_standalone_fmus,
+        parameters_dest,
+    )
+
+    wanted: dict[str, dict[str, Any]] = {}
+    owner: dict[tuple[str, str], str] = {}
+    for name, spec in system.units.items():
+        if not spec.builtin or spec.udp is not None:
+            continue
+        values = {**role_parameters(spec.role, model, scenario, amb_model), **spec.parameters}
+        values = {spec.fmu_name(k): v for k, v in values.items() if spec.fmu_name(k)}
+        for key, value in baked_parameters({spec.fmu: values}).get(spec.fmu, {}).items():
+            table = wanted.setdefault(spec.fmu, {})
+            if key in table and table[key] != value:
+                raise ModelFileError(
+                    f"{Path(scenario.source).name}: units {owner[spec.fmu, key]} and {name} "
+                    f"need {key} = {table[key]!r} and {value!r}: a standalone {spec.fmu} FMU "
+                    "fixes it at build time (use the fmu backend)")
+            table[key] = value
+            owner[spec.fmu, key] = name
+    return build_standalone_fmus(parameters_dest(wanted, root), parameters=wanted)
+
+
 def open_units(system: SystemDescription, scenario: Scenario, model: MSDSModel, amb_model: str,
                backend: str, fmu_dir: Path | None = None) -> dict[str, UnitHandle]:
     """Instantiate, parameterise and start (initialisation mode) every unit.
@@ -432,9 +466,7 @@ def open_units(system: SystemDescription, scenario: Scenario, model: MSDSModel, 
             else:
                 if spec.builtin:
                     if paths is None and backend == "standalone":
-                        from fmus.standalone.build import build_standalone_fmus
-
-                        paths = build_standalone_fmus(fmu_dir)
+                        paths = standalone_fmus(system, scenario, model, amb_model, fmu_dir)
                     elif paths is None:
                         from fmus.build import build_fmus
 

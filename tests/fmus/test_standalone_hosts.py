@@ -167,3 +167,26 @@ def test_the_standalone_ssp_in_libcosim_equals_the_pythonfmu_ssp(tmp_path):
     worst = _worst(got.series.values, expected.series.values)
     print(f"\nlibcosim, standalone vs pythonfmu SSP: worst {worst:.3g} of the range")
     assert worst <= BOUND
+
+
+def test_a_scenario_with_its_own_model_runs_on_standalone_fmus_built_for_it(tmp_path):
+    """The paper's controller variant (another model file: undamped rotor, 10 kHz board,
+    tau = T_s): the standalone FMUs are built for the scenario's parameters, in a folder
+    of their own, and equal the pythonfmu system bit for bit (0.05 s, NMCM)."""
+    from fmus.standalone.build import baked_parameters
+    from scenarios.runs.run import prepare, run_model
+
+    path = SCENARIOS / "fig10_paper_controller.toml"
+    data = tomllib.loads(path.read_text())
+    data["scenario"]["amb_models"] = ["nmcm"]
+    data["simulation"].update(stop_time_s=0.05)
+    scenario = parse_scenario(data, path)
+    model, system = prepare(scenario)
+    got = run_model(scenario, "nmcm", "standalone", model, system)[0]
+    expected = run_model(scenario, "nmcm", "fmu", model, system)[0]
+    assert got.verdict.status == expected.verdict.status
+    assert np.ptp(expected.series.values) > 0.0
+    assert np.array_equal(got.series.values, expected.series.values)
+    baked = baked_parameters({"Controller": {"sample_time": 1e-4, "kp": 40.0},
+                              "DualRotor": {"newmark_gamma": 0.6, "amb_coupling": "force"}})
+    assert baked == {"Controller": {"sample_time": 1e-4}}  # honoured, keys, defaults: out
