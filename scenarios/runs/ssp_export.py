@@ -56,6 +56,7 @@ from scenarios.runs.scenario_file import Scenario
 from scenarios.runs.units_setup import (
     fmu_variables,
     operation_signal_settings,
+    standalone_fmus,
     unit_fmus,
     unit_parameter_values,
 )
@@ -192,9 +193,9 @@ def ssp_system(scenario: Scenario, amb_model: str | None = None,
         Where the built-in FMUs and ``OperationSignals.fmu`` are built (default
         ``build/fmus``).
     standalone : bool
-        Package the standalone compiled FMUs of the built-in units
-        (:mod:`fmus.standalone`, built in their default folder) instead of the pythonfmu
-        ones: a package that needs no Python.
+        Package the standalone compiled FMUs of the built-in units, built for the
+        scenario's parameters (:func:`~scenarios.runs.units_setup.standalone_fmus`),
+        instead of the pythonfmu ones: a package that needs no Python.
 
     Raises
     ------
@@ -221,9 +222,7 @@ def ssp_system(scenario: Scenario, amb_model: str | None = None,
     files = unit_fmus(system, scenario, fmu_dir)
     build_fmus(fmu_dir)
     if standalone:
-        from fmus.standalone.build import build_standalone_fmus
-
-        compiled = build_standalone_fmus()
+        compiled = standalone_fmus(system, scenario, model, amb_model)
         for unit, spec in system.units.items():
             if spec.builtin:
                 path = compiled[spec.fmu]
