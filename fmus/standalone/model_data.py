@@ -36,7 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ROLES", "Buffer", "Configuration", "Entry", "Variable", "write_model_data"]
+__all__ = ["ROLES", "Buffer", "Configuration", "Entry", "Variable", "buffer_dtype",
+           "write_model_data"]
 
 MAGIC = b"MSDSFMU1"
 VERSION = 1
@@ -107,7 +108,8 @@ def _value(kind: str, value: float | int | bool | str) -> bytes:
     return struct.pack("<q", int(value))
 
 
-def _dtype(array: np.ndarray) -> str:
+def buffer_dtype(array: np.ndarray | np.generic) -> str:
+    """The model data's dtype of an array: float64, int64 (also intp) or bool."""
     if array.dtype == np.float64:
         return "float64"
     if array.dtype == np.bool_:
@@ -122,7 +124,7 @@ def _buffer(buffer: Buffer) -> bytes:
     array = buffer.array
     if array.ndim < 1 or array.ndim > 4:
         raise ValueError(f"model data: a buffer must have 1-4 dimensions, got {array.ndim}")
-    dtype = _dtype(array)
+    dtype = buffer_dtype(array)
     out = struct.pack("<BBBBI", _DTYPES[dtype], ROLES[buffer.role], array.ndim, 0,
                       buffer.source_vr)
     out += struct.pack(f"<{array.ndim}q", *array.shape)

@@ -27,7 +27,7 @@ from fmus.controller_unit import ControllerUnit
 from fmus.dual_rotor_unit import DualRotorUnit
 from fmus.model_description import DEFAULT_STEP_S
 from fmus.ports import CoSimUnit
-from fmus.standalone.model_data import Buffer, Configuration, Entry, Variable
+from fmus.standalone.model_data import Buffer, Configuration, Entry, Variable, buffer_dtype
 
 __all__ = ["CONFIGURATION_KEYS", "HONOURED", "UNITS", "AsScalar", "Clock", "FromVariable",
            "KernelTable", "Scalar", "configurations", "variables"]
@@ -80,16 +80,6 @@ class KernelTable:
         return len(self.entries) - 1
 
 
-def _dtype(value: np.ndarray | np.generic) -> str:
-    if value.dtype == np.float64:
-        return "float64"
-    if value.dtype == np.bool_:
-        return "bool"
-    if value.dtype in (np.int64, np.intp):
-        return "int64"
-    raise TypeError(f"unsupported kernel argument dtype {value.dtype}")
-
-
 class _Buffers:
     """The buffers of one configuration, each array once (by identity)."""
 
@@ -122,10 +112,10 @@ class _Buffers:
                         and np.shares_memory(other, value)):
                     raise ValueError("two kernel argument arrays share memory")
             return (self._add(Buffer("data", value.copy()), value), False,
-                    {"dtype": _dtype(value), "ndim": value.ndim})
+                    {"dtype": buffer_dtype(value), "ndim": value.ndim})
         if isinstance(value, AsScalar):
             index = self._add(Buffer("data", value.array.copy()), value.array)
-            return index, True, {"dtype": _dtype(value.array), "ndim": 0}
+            return index, True, {"dtype": buffer_dtype(value.array), "ndim": 0}
         if isinstance(value, FromVariable):
             vr = unit.value_reference(value.name)
             array = np.zeros(1, dtype={"float64": np.float64, "int64": np.int64,
