@@ -128,8 +128,9 @@ def main(argv: list[str]) -> None:
 
 if __name__ == "__main__":
     # numba compiles for the generic CPU (the FMU runs on other machines) from the
-    # sources (a fresh cache: a cached kernel has no LLVM IR to link)
+    # sources (a fresh cache, removed after: a cached kernel has no LLVM IR to link)
     os.environ["NUMBA_CPU_NAME"] = "generic"
     os.environ["NUMBA_CPU_FEATURES"] = ""
-    os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="msds_numba_cache_")
-    main(sys.argv[1:])
+    with tempfile.TemporaryDirectory(prefix="msds_numba_cache_") as cache:
+        os.environ["NUMBA_CACHE_DIR"] = cache
+        main(sys.argv[1:])
