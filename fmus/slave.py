@@ -27,7 +27,8 @@ exception pending, which loses the exception's text ("unknown error"), so the wr
 never logs; (3) a master that terminates and frees the instance after ``fmi2Fatal``
 would make pythonfmu release the slave's objects twice, see :func:`pin_before_raise`.
 (Its exit-time use-after-free is handled by the FMU's binary, which releases
-pythonfmu's interpreter state at process exit.) The FMU scripts work around two more: a
+pythonfmu's interpreter state at process exit in every host, see
+``tests/fmus/test_exit_heap.py``.) The FMU scripts work around two more: a
 reference to the script's globals released at every instantiation, and packages
 imported by another FMU from a folder deleted since.
 """

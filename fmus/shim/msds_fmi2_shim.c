@@ -38,7 +38,8 @@
  * It keeps one Python thread state per host thread (pythonfmu would create and destroy
  * one in every call), returns fmi2Error instead of pythonfmu's fmi2Fatal when the unit
  * reported an error of its own instance (fmus/slave.py), and at process exit releases
- * pythonfmu's interpreter state before the C++ runtime is torn down. Python symbols are
+ * pythonfmu's interpreter state before pythonfmu's exit code frees it and then writes
+ * into it (release_at_exit). Python symbols are
  * resolved with dlsym only, so the shim itself loads without Python; Python.h is used
  * for the types.
  */
@@ -158,10 +159,26 @@ static int uri_to_path(const char *uri, char *out, size_t size) {
     return *p == '\0';
 }
 
+/* Empty pythonfmu's interpreter state (its static std::shared_ptr<PyState>) at process
+ * exit, in every host, before pythonfmu's own exit code runs.
+ *
+ * pythonfmu 0.7 destroys that shared_ptr among its C++ static destructors (registered with
+ * __cxa_atexit when its binary is loaded, run by exit()), then runs its
+ * __attribute__((destructor)) onLibraryUnload (from _dl_fini, always after them), which
+ * assigns nullptr to the destroyed shared_ptr: the use count of its control block (128
+ * bytes, freed with the PyState) is decremented in freed memory. When that chunk sits in
+ * a malloc bin, this is its bk pointer, and a later free (another library's destructor)
+ * aborts the host with "corrupted double-linked list". This handler is registered after
+ * pythonfmu's binary is loaded (start_locked), so it runs before those destructors (exit
+ * handlers run in reverse order): the shared_ptr is then empty, its destructor and the
+ * late assignment touch no memory.
+ *
+ * Also when the interpreter is finalised (a Python host runs Py_FinalizeEx before exit's
+ * handlers): the PyState's destructor only joins its thread, which touches Python only if
+ * pythonfmu started the interpreter, and here Python is running before pythonfmu's first
+ * fmi2Instantiate. */
 static void release_at_exit(void) {
-    /* pythonfmu's state must go before the C++ runtime destroys its globals */
-    if (inner.finalize != NULL && py.IsInitialized != NULL && py.IsInitialized())
-        inner.finalize();
+    if (inner.finalize != NULL) inner.finalize();
 }
 
 /* Load pythonfmu's binary from this binary's folder. */
