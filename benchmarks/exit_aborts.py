@@ -13,13 +13,14 @@ SIGABRT, glibc's "corrupted double-linked list"), the last line of the first abo
 stderr, and the wall time.
 
 Before the shim released pythonfmu's interpreter state in every host (issue 21), a
-Python host wrote into pythonfmu's freed ``PyState`` block at exit: about 1 run in 50-150
-aborted on the machine of the issue (more in a loaded test run). ``--no-tcache`` sets
+Python host wrote into pythonfmu's freed ``PyState`` block at exit; whether that aborts
+depends on the heap's layout (the paths, the environment): measured 1 in 50, 0 in 230
+(more in a loaded test run: 1 test run in 4, five warm-ups each). ``--no-tcache`` sets
 ``GLIBC_TUNABLES=glibc.malloc.tcache_count=0``, so that freed blocks go straight to
-malloc's bins, where the write corrupts a list pointer: the abort rate rises (between
-20 % and 100 % of the runs before the fix, by heap layout), which makes a before/after
-comparison short. A diagnostic, not a test: the test is
-``tests/fmus/test_exit_heap.py`` (valgrind).
+malloc's bins, where the write corrupts a list pointer: measured 1 in 30, 1 in 10, 2 in
+10, 4 in 4, by layout. After the fix: 0 in 80 and 0 in 80 with tcache off. A
+diagnostic, not a test: the deterministic test is ``tests/fmus/test_exit_heap.py``
+(valgrind sees the write in every run without the fix).
 """
 
 from __future__ import annotations
