@@ -50,7 +50,8 @@ __all__ = ["COMPILERS", "StandaloneBuildError", "baked_parameters", "build_stand
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 _C_DIR = Path(__file__).resolve().parent / "c"
-_C_SOURCES = ("fmi2_standalone.c", "model_data.c", "numba_runtime.c")
+_C_SOURCES = ("fmi2_standalone.c", "configuration.c", "fmi2_variables.c", "model_data.c",
+              "numba_runtime.c")
 #: FMI platform -> C compiler, library suffix.
 COMPILERS = {"linux64": ("gcc", ".so"), "win64": ("x86_64-w64-mingw32-gcc", ".dll")}
 _FLAGS = ("-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", "-shared",
