@@ -64,7 +64,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--backend", choices=("fmu", "standalone", "native"),
                      help="the pythonfmu FMUs through fmpy (default), the standalone "
                      "compiled FMUs through fmpy, or the same units in process")
-    run.add_argument("--out", type=Path, help="output folder (default out/<scenario name>)")
+    run.add_argument("--out", type=Path, help="output folder (default out/<scenario name>); "
+                     "a folder holding files msds did not write is refused")
+    run.add_argument("--force", action="store_true",
+                     help="replace --out even if it holds files msds did not write")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--realtime", action="store_true",
                      help="pace the macro steps to the wall clock at h, report latencies")
@@ -189,7 +192,7 @@ def _run(args: argparse.Namespace) -> int:
         runs = run_scenario(scenario, out, args.backend, show_progress=not args.no_progress,
                             realtime=args.realtime, stop=stop,
                             warn=lambda line: print(f"msds run: warning: {line}",
-                                                    file=sys.stderr))
+                                                    file=sys.stderr), force=args.force)
     status = 0
     for run in runs:
         s = run.summary

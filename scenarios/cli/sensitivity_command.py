@@ -65,6 +65,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--model-only", action="store_true",
                    help="only the linear models (no co-simulation)")
     p.add_argument("--out", type=Path, help="output folder (default out/<scenario>_sensitivity)")
+    p.add_argument("--force", action="store_true",
+                   help="replace --out even if it holds files msds did not write")
     add_parallel_arguments(p)
 
 
@@ -134,7 +136,7 @@ def sensitivity_command(args: argparse.Namespace) -> int:
     out = args.out or Path("out") / f"{scenario.info.name}_sensitivity"
     outcome = run_sensitivity(scenario_file, out, settings, workers=args.workers,
                               scheduler=args.scheduler, progress=not args.no_progress,
-                              measure=not args.model_only)
+                              measure=not args.model_only, force=args.force)
     print_table(outcome.summary)
     print(f"wrote {out / 'sensitivity.json'} and {out / 'sensitivity.png'}")
     return 0

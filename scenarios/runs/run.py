@@ -49,7 +49,7 @@ from scenarios.cosim.system.description import SystemDescription, load_system
 from scenarios.cosim.udp.controller_handle import UDPControllerHandle
 from scenarios.runs.interruption import StopRequest
 from scenarios.runs.machine_stability import machine_stability
-from scenarios.runs.results_folder import ResultsFolder
+from scenarios.runs.results_folder import ResultsFolder, check_replaceable
 from scenarios.runs.scenario_file import Scenario
 from scenarios.runs.units_setup import (
     build_needed_fmus,
@@ -227,7 +227,8 @@ def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str
 def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
                  show_progress: bool = True, fmu_dir: Path | None = None,
                  realtime: bool = False, stop: StopRequest | None = None,
-                 warn: Callable[[str], None] | None = None) -> list[ModelRun]:
+                 warn: Callable[[str], None] | None = None,
+                 force: bool = False) -> list[ModelRun]:
     """Run every AMB model of a scenario and write the results (see module docstring).
 
     The run is written aside and replaces ``out_dir`` whole at the end
@@ -239,11 +240,14 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
     ``interrupted``, what was computed is written) and starts no further one.
     ``warn``: called with each line of
     :func:`~scenarios.runs.plausibility.plausibility_warnings` before the runs.
+    ``force``: replace ``out_dir`` even if it holds files msds did not write (else
+    :class:`~scenarios.runs.results_folder.ForeignFolderError` before anything runs).
     """
     from amb_nmcm.capacity import bearing_capacity_curves
     from scenarios.runs.plausibility import plausibility_warnings
 
     backend = backend or scenario.simulation.backend
+    check_replaceable(out_dir, force)  # a folder of the user's: refused before anything
     model, system = prepare(scenario)
     for line in plausibility_warnings(scenario, model) if warn is not None else ():
         warn(line)
@@ -253,7 +257,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
     setting = _RunSetting(scenario, model, system, backend, show_progress, fmu_dir,
                           RealTimeSettings(scenario.simulation.step_s) if realtime else None,
                           stop, bearing_capacity_curves(model.amb))
-    folder = ResultsFolder(out_dir)
+    folder = ResultsFolder(out_dir, f"msds run {scenario.source}", force)
     runs: list[ModelRun] = []
     try:
         for amb_model in scenario.info.amb_models:

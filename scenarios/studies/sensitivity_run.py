@@ -28,7 +28,7 @@ from fmus.model_data.model import load_model
 from scenarios.analysis.figure_canvas import new_figure, save_png
 from scenarios.analysis.iso14839 import sensitivity_zone_limits_db
 from scenarios.runs.machine_stability import MACHINE_MODELS
-from scenarios.runs.results_folder import ResultsFolder
+from scenarios.runs.results_folder import ResultsFolder, check_replaceable
 from scenarios.runs.units_setup import controller_parameters, start_speeds
 from scenarios.studies.sensitivity_study import (
     SensitivitySettings,
@@ -121,7 +121,7 @@ def plot_sensitivity(path: Path, models: dict[str, SensitivityFunctions],
 def run_sensitivity(scenario_file: str | Path, out_dir: Path, settings: SensitivitySettings,
                     *, workers: int | None = None, scheduler: Any = None,
                     progress: bool = True, in_process: bool = False,
-                    measure: bool = True) -> SensitivityOutcome:
+                    measure: bool = True, force: bool = False) -> SensitivityOutcome:
     """The linear and the measured sensitivity of the scenario's axes (module docstring).
 
     ``measure=False`` computes the linear models only (no co-simulation). An interrupt
@@ -130,8 +130,11 @@ def run_sensitivity(scenario_file: str | Path, out_dir: Path, settings: Sensitiv
     Raises
     ------
     ValueError
-        A frequency outside (0, Nyquist) or a saturating amplitude, before anything runs.
+        A frequency outside (0, Nyquist) or a saturating amplitude, before anything runs;
+        an ``out_dir`` holding files msds did not write, unless ``force``
+        (:class:`~scenarios.runs.results_folder.ForeignFolderError`).
     """
+    check_replaceable(out_dir, force)
     scenario = settings.scenario(scenario_file)
     model = load_model(scenario.model_path())
     check_frequency_range(scenario, model, settings)
@@ -145,7 +148,7 @@ def run_sensitivity(scenario_file: str | Path, out_dir: Path, settings: Sensitiv
     linear_s = time.perf_counter() - t0
     check_injection(scenario, model, settings, linear["cosim_model"])
     limit = controller_parameters(model, scenario).current_limit_a
-    folder = ResultsFolder(out_dir)
+    folder = ResultsFolder(out_dir, f"msds sensitivity {scenario_file}", force)
     try:
         t1 = time.perf_counter()
         points = measured_points(scenario_file, settings, linear["cosim_model"]) \

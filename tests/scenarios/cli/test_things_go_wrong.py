@@ -132,9 +132,12 @@ def test_a_run_replaces_an_earlier_run_whole(tmp_path, capsys):
     (out / "nmcm").mkdir(parents=True)  # an earlier run of another scenario
     (out / "nmcm" / "summary.json").write_text('{"verdict": {"status": "stable"}}')
     (out / "summary.json").write_text('{"nmcm": {}}')
+    (out / "msds-results.json").write_text(json.dumps(  # written by msds: its manifest
+        {"written_by": "msds", "files": ["nmcm/summary.json", "summary.json"]}))
     path = _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.05"), ONE_MODEL])
     assert _run(path, out) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["linear", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["linear", "msds-results.json",
+                                                     "summary.json"]
     assert set(json.loads((out / "summary.json").read_text())) == {"linear"}
     assert not list(tmp_path.glob(".out.*"))  # no partial or old folder left
     printed = capsys.readouterr().out
