@@ -148,10 +148,10 @@ def _model_description(name: str, guid: str, parameters: dict[str, object]) -> b
     """The pythonfmu FMU's model description, made the standalone FMU's (the start values
     of ``parameters`` replaced)."""
     from fmus import slave
+    from fmus.build import FMU_SCRIPTS
 
     unit_class, _ = UNITS[name]
-    scripts = {"DualRotor": "fmu_dual_rotor", "AMB": "fmu_amb", "Controller": "fmu_controller"}
-    text = _script_model_text(REPO_ROOT / "fmus" / f"{scripts[name]}.py")
+    text = _script_model_text(REPO_ROOT / "fmus" / FMU_SCRIPTS[name])
     cls = type(name, (slave.UnitSlave,), {"unit_class": unit_class, "model_text": text,
                                           "__module__": __name__})
     instance = cls(instance_name=name, resources=None)

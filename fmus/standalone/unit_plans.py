@@ -80,6 +80,10 @@ class KernelTable:
         return len(self.entries) - 1
 
 
+#: A scalar argument's dtype name -> its numpy dtype.
+_NUMPY_DTYPES = {"float64": np.float64, "int64": np.int64, "bool": np.bool_}
+
+
 class _Buffers:
     """The buffers of one configuration, each array once (by identity)."""
 
@@ -118,16 +122,14 @@ class _Buffers:
             return index, True, {"dtype": buffer_dtype(value.array), "ndim": 0}
         if isinstance(value, FromVariable):
             vr = unit.value_reference(value.name)
-            array = np.zeros(1, dtype={"float64": np.float64, "int64": np.int64,
-                                       "bool": np.bool_}[value.dtype])
+            array = np.zeros(1, dtype=_NUMPY_DTYPES[value.dtype])
             return (self._add(Buffer("variable", array, vr)), True,
                     {"dtype": value.dtype, "ndim": 0})
         if isinstance(value, Clock):
             return (self._add(Buffer(value.role, np.zeros(1))), True,
                     {"dtype": "float64", "ndim": 0})
         if isinstance(value, Scalar):
-            array = np.array([value.value], dtype={"float64": np.float64, "int64": np.int64,
-                                                  "bool": np.bool_}[value.dtype])
+            array = np.array([value.value], dtype=_NUMPY_DTYPES[value.dtype])
             return self._add(Buffer("data", array)), True, {"dtype": value.dtype, "ndim": 0}
         if isinstance(value, bool | np.bool_):
             return self.argument(Scalar(bool(value), "bool"))

@@ -243,15 +243,15 @@ def _check_fmu(spec: UnitSpec, path: Path, where: str) -> Any:
 def build_needed_fmus(system: SystemDescription, backend: str,
                       fmu_dir: Path | None = None) -> None:
     """Build the project's FMUs if the run needs them: the FMU backend, or a replacement
-    FMU from the build folder (the example ``PIDBoard.fmu``); a no-op when up to date."""
+    FMU from the build folder (the example ``PIDBoard.fmu``); a no-op when up to date.
+    The standalone FMUs are built for the scenario's parameters when the units open
+    (:func:`standalone_fmus`)."""
     from fmus.build import build_fmus, default_dest
 
     folder = (default_dest() if fmu_dir is None else Path(fmu_dir)).resolve()
     external = [Path(s.fmu).parent for s in system.units.values() if s.fmu_file]
     if backend == "fmu" or folder in external:
         build_fmus(fmu_dir)
-    if backend == "standalone":
-        pass  # built for the scenario's parameters when the units open (open_units)
 
 
 def check_fmu_files(system: SystemDescription, scenario: Scenario) -> None:
