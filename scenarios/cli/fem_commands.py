@@ -37,7 +37,11 @@ def add_parsers(sub: Any) -> None:
     check.add_argument("--out", type=Path, default=Path("out/fem"), help="output folder")
     compare = actions.add_parser("compare", help="the force laws against the FEM table")
     compare.add_argument("--out", type=Path, default=Path("out/fem"), help="output folder")
-    compare.add_argument("--write-model", type=Path,
+    for action in (check, compare):
+        action.add_argument("--force", action="store_true",
+                            help="write into --out even if it holds files msds did not "
+                                 "write (that folder is kept, renamed)")
+    compare.add_argument("--write-model", type=str,  # a trailing "/" (a folder meant) is kept
                          help="write the calibrated model file (based on the reference model)")
 
 
@@ -49,8 +53,46 @@ def _require_ngsolve() -> None:
             from None
 
 
+def _check_table_target(path: Path | None) -> None:
+    """``fem table --out FILE``: an existing FILE is replaced only if it is a force table
+    (one line, nothing touched, else)."""
+    from amb_nmcm.fem.force_table import read_force_table
+    from scenarios.runs.results_manifest import check_writable
+
+    if path is None:
+        return
+    if path.is_dir():
+        raise ValueError(f"--out {path}: is a folder; give the .json table file to write")
+    if path.exists():
+        try:
+            read_force_table(path)
+        except ValueError:
+            raise ValueError(f"--out {path}: is not a FEM force table msds wrote; nothing "
+                             "was touched; give a new file") from None
+    check_writable(path.parent, named=path)
+
+
 def fem_command(args: argparse.Namespace) -> int:
     """Run one ``msds fem`` action."""
+    from scenarios.runs.results_folder import OpenResultsFolder, set_aside_note
+
+    if args.fem_action in ("table", "check"):
+        _require_ngsolve()  # before anything is written
+    if args.fem_action == "table":
+        _check_table_target(args.out)
+        return _fem_action(args)
+    if args.fem_action == "compare" and args.write_model is not None:
+        from scenarios.studies.fem_model_file import check_model_target
+
+        check_model_target(args.write_model)  # before anything is written
+    command = f"msds fem {args.fem_action}"
+    with OpenResultsFolder(args.out, command, args.force) as folder:
+        if folder.set_aside is not None:
+            print(set_aside_note(folder.folder, folder.set_aside))
+        return _fem_action(args)
+
+
+def _fem_action(args: argparse.Namespace) -> int:
     from fmus.model_data.amb_section import load_amb
 
     params = load_amb()

@@ -67,7 +67,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="output folder (default out/<scenario name>); "
                      "a folder holding files msds did not write is refused")
     run.add_argument("--force", action="store_true",
-                     help="replace --out even if it holds files msds did not write")
+                     help="replace --out even if it holds files msds did not write (that "
+                          "folder is kept, renamed)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--realtime", action="store_true",
                      help="pace the macro steps to the wall clock at h, report latencies")
@@ -118,6 +119,9 @@ def _parser() -> argparse.ArgumentParser:
     phys = sub.add_parser("physics", help="physics-core report of a model")
     phys.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
     phys.add_argument("--out", type=Path, default=Path("out/physics"), help="output folder")
+    phys.add_argument("--force", action="store_true",
+                      help="write into --out even if it holds files msds did not write "
+                           "(that folder is kept, renamed)")
     modes = sub.add_parser("modes", help="natural frequencies at standstill")
     modes.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
     modes.add_argument("--json", action="store_true", help="print JSON")
@@ -153,11 +157,15 @@ def _modes(args: argparse.Namespace) -> int:
 
 
 def _physics(args: argparse.Namespace) -> int:
+    from scenarios.runs.results_folder import OpenResultsFolder, set_aside_note
     from scenarios.studies.physics_report import write_physics_report
 
     model = load_model(args.model)
     t0 = time.perf_counter()
-    summary = write_physics_report(model, args.out)
+    with OpenResultsFolder(args.out, f"msds physics {model.source}", args.force) as folder:
+        if folder.set_aside is not None:
+            print(set_aside_note(folder.folder, folder.set_aside))
+        summary = write_physics_report(model, args.out)
     u = summary["unbalance"]
     disk1 = str(model.rotor.disk("disk1").node)
     p = u["probes"][disk1]
@@ -365,8 +373,10 @@ def main(argv: list[str] | None = None) -> int:
     from fmus.build import FMUBuildError
     from fmus.standalone.build import StandaloneBuildError
     from scenarios.cosim.handles.unit_handle import UnitCallError
+    from scenarios.runs.results_folder import WRITE_ERRNOS
 
     args = _parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # recorded in manifests
     from scenarios.cli.fem_commands import fem_command
     from scenarios.cli.sensitivity_command import sensitivity_command
     from scenarios.cli.sweep_commands import paper_command, sweep_command
@@ -387,6 +397,13 @@ def main(argv: list[str] | None = None) -> int:
     except UnitCallError as exc:
         print(f"msds: error: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:  # disk full, read-only file system: one line (D01, X15)
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"msds {args.command}: error: cannot write{where}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         if args.command in ("sweep", "paper"):
             print("msds: interrupted; every finished point is kept in the output's points/ "

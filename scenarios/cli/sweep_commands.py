@@ -70,22 +70,38 @@ def add_parsers(sub: Any) -> None:
                        help="AMB models (default: the scenario's)")
     sweep.add_argument("--out", type=Path, help="output folder")
     add_parallel_arguments(sweep)
+    _add_force(sweep)
     paper = sub.add_parser("paper", help="the paper's studies, figures and report")
     paper.add_argument("figures", nargs="*", metavar="FIG",
                        help=f"some of {', '.join(FIGURES)} (default all)")
     paper.add_argument("--quick", action="store_true", help="coarse grids, short runs")
     paper.add_argument("--out", type=Path, help="output folder")
     add_parallel_arguments(paper)
+    _add_force(paper)
 
 
-def _check_out(out: Path) -> None:
-    """``--out`` must be a folder this process can write (one line, exit 2, else)."""
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out}: is a file; expected a folder")
-    try:
-        (out / "points").mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"--out {out}: cannot write there: {exc.strerror or exc}") from None
+def _add_force(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--force", action="store_true",
+                        help="write into --out even if it holds files msds did not write "
+                             "(that folder is kept, renamed)")
+
+
+def _results_folder(args: argparse.Namespace, out: Path, digest: str | None = None) -> Any:
+    """The command's ``--out`` (:class:`~scenarios.runs.results_folder.OpenResultsFolder`:
+    refused in one line, exit 2, if it is a file, not writable, another command's now,
+    or holds files msds did not write unless ``--force``)."""
+    from scenarios.runs.results_folder import OpenResultsFolder
+
+    command = " ".join(["msds", args.command, *getattr(args, "argv", [])]).strip()
+    return OpenResultsFolder(out, command, args.force, folders=("points",),
+                             scenario_digest=digest)
+
+
+def _print_set_aside(folder: Any) -> None:
+    from scenarios.runs.results_folder import set_aside_note
+
+    if folder.set_aside is not None:
+        print(set_aside_note(folder.folder, folder.set_aside))
 
 
 def sweep_command(args: argparse.Namespace) -> int:
@@ -115,15 +131,16 @@ def sweep_command(args: argparse.Namespace) -> int:
             payload["kind"] = "point"
             points.append(PointSpec(point_key({args.param: v}, m), payload))
     out = args.out or Path("out") / f"sweep_{scenario.info.name}_{args.param}"
-    _check_out(out)  # before any point runs
-    t0 = time.perf_counter()
-    outcome = run_points(points, paper_task, out, workers=args.workers,
-                         scheduler=args.scheduler, progress=not args.no_progress,
-                         label=f"sweep {args.param}")
-    records = {p.key: outcome.records[p.key] for p in points}
-    write_results_table(records, out / "results.csv", sweep_table_columns)
-    write_results_json(records, out / "results.json")
-    figures = sweep_figures(list(records.values()), args.param, models, out)
+    with _results_folder(args, out, digest) as folder:  # before any point runs
+        _print_set_aside(folder)
+        t0 = time.perf_counter()
+        outcome = run_points(points, paper_task, out, workers=args.workers,
+                             scheduler=args.scheduler, progress=not args.no_progress,
+                             label=f"sweep {args.param}")
+        records = {p.key: outcome.records[p.key] for p in points}
+        write_results_table(records, out / "results.csv", sweep_table_columns)
+        write_results_json(records, out / "results.json")
+        figures = sweep_figures(list(records.values()), args.param, models, out)
     print(f"{len(points)} points: {outcome.ran} run, {outcome.skipped} found on disk, "
           f"{len(outcome.failed)} failed ({time.perf_counter() - t0:.1f} s)")
     if outcome.earlier:
@@ -145,10 +162,11 @@ def paper_command(args: argparse.Namespace) -> int:
         PaperSettings(backend=args.backend)
     figures = tuple(args.figures) or FIGURES
     out = args.out or Path("out") / ("paper_quick" if args.quick else "paper")
-    _check_out(out)
-    t0 = time.perf_counter()
-    found = run_paper(figures, out, settings, workers=args.workers, scheduler=args.scheduler,
-                      progress=not args.no_progress)
+    with _results_folder(args, out) as folder:
+        _print_set_aside(folder)
+        t0 = time.perf_counter()
+        found = run_paper(figures, out, settings, workers=args.workers,
+                          scheduler=args.scheduler, progress=not args.no_progress)
     for row in evaluate_claims(found):
         if row["status"] != "not computed":
             print(f"{row['id']:>24}: {row['status']}")

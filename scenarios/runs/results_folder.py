@@ -1,116 +1,217 @@
-"""A results folder that never mixes two runs: written aside, then put in place whole.
+"""Results folders that never mix two runs, never hold a user's files, never lie.
 
-:class:`ResultsFolder` writes a run into a temporary sibling of the folder asked for
-(``.<name>.partial-<pid>`` next to it) and, when the run has ended (finished,
-stopped by a verdict or interrupted by a signal), replaces the folder in two renames:
-the old folder (if any) is moved aside, the new one moved in, the old one deleted. A
-reader of the folder sees the old run or the new run, never a mix. If the process
-dies before that (``kill -9``), the old folder is untouched and the partial sibling
-says what it is by its name; the next run into the same folder removes it.
+Two kinds, both locked for the command's duration (:class:`~scenarios.runs.folder_lock.FolderLock`:
+a second command into the same folder is refused) and both carrying the manifest of
+:mod:`scenarios.runs.results_manifest` (only a folder msds wrote is written again):
 
-**Only a folder msds wrote is replaced.** Every results folder carries
-``msds-results.json`` (:data:`MANIFEST`: the command, when, and every file written). A
-folder given as ``--out`` that is not empty is replaced only if its manifest lists every
-file in it; anything else (a user's folder, a file added to a results folder) is refused
-before anything is written or moved, with one line naming the folder and a file msds did
-not write (:class:`ForeignFolderError`), unless ``force``.
+- :class:`ResultsFolder` (``msds run``, ``msds sensitivity``): the run is written into a
+  temporary sibling ``.<name>.partial-<pid>`` and, when it has ended (finished, stopped
+  by a verdict or interrupted by a signal), replaces the folder in two renames: the old
+  folder (if any) is moved aside, the new one moved in, the old one deleted. A reader
+  sees the old run or the new run, never a mix. If the process dies before that
+  (``kill -9``), the old folder is untouched and the partial sibling says what it is by
+  its name; the next run into the same folder removes it. A write that fails (disk
+  full, read-only file system) discards the partial run: the old folder stays as it was
+  (:class:`ResultsWriteError`).
+- :class:`OpenResultsFolder` (``msds sweep``, ``paper``, ``fem``, ``physics``): written
+  into in place, file by file (a sweep resumes from its ``points/``); its manifest says
+  ``complete: false`` until the command has ended.
+
+With ``force`` a folder holding files msds did not write is not deleted: it is renamed
+aside (:func:`~scenarios.runs.results_manifest.set_aside`), and :attr:`set_aside` says
+where.
 """
 
 from __future__ import annotations
 
-import json
+import errno
 import os
 import shutil
-import time
 from pathlib import Path
+from types import TracebackType
 
-__all__ = ["MANIFEST", "ForeignFolderError", "ResultsFolder", "check_replaceable",
-           "foreign_files"]
+from scenarios.runs.folder_lock import FolderLock
+from scenarios.runs.results_manifest import (
+    MANIFEST,
+    ForeignFolderError,
+    check_replaceable,
+    foreign_files,
+    set_aside,
+    write_manifest,
+)
 
-#: The manifest of a results folder: what wrote it and the files it holds.
-MANIFEST = "msds-results.json"
+__all__ = ["MANIFEST", "WRITE_ERRNOS", "ForeignFolderError", "OpenResultsFolder",
+           "ResultsFolder", "ResultsWriteError", "check_replaceable", "foreign_files",
+           "set_aside_note", "write_failure"]
 
-
-class ForeignFolderError(ValueError):
-    """An output folder holds files msds did not write (one line; nothing was touched)."""
-
-
-def _files(folder: Path) -> list[str]:
-    return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*")
-                  if p.is_file() or p.is_symlink())
-
-
-def foreign_files(folder: Path) -> list[str]:
-    """The files of ``folder`` (relative, sorted) its manifest does not list: all of them
-    if it has no readable manifest; [] for an empty folder."""
-    present = _files(folder)
-    try:
-        manifest = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
-        listed = set(manifest["files"]) | {MANIFEST}
-        if manifest.get("written_by") != "msds":
-            listed = set()
-    except (OSError, ValueError, KeyError, TypeError):
-        listed = set()
-    return [f for f in present if f not in listed]
+#: The errors of a write the user can fix by freeing space or choosing another target.
+WRITE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EFBIG})
 
 
-def check_replaceable(final: Path, force: bool = False) -> None:
-    """Refuse (:class:`ForeignFolderError`) an existing folder ``final`` that holds files
-    msds did not write, unless ``force``; also a file at ``final``."""
-    final = Path(final)
-    if final.exists() and not final.is_dir():
-        raise ValueError(f"--out {final}: is a file; expected a folder (it is created or "
-                         "replaced whole)")
-    if final.is_dir() and not force:
-        foreign = foreign_files(final)
-        if foreign:
-            more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
-            raise ForeignFolderError(
-                f"--out {final}: holds files msds did not write ({foreign[0]}{more}; not "
-                f"listed in its {MANIFEST}): nothing was touched; give a new or empty folder, "
-                "or --force to replace it")
+def set_aside_note(folder: Path, aside: Path | None) -> str | None:
+    """The line saying where ``--force`` kept a folder that held foreign files."""
+    if aside is None:
+        return None
+    return (f"--force: the earlier {folder} (with files msds did not write) was kept as "
+            f"{aside}")
+
+
+class ResultsWriteError(ValueError):
+    """Results could not be written (disk full, read-only): one line; nothing earlier lost."""
+
+
+def write_failure(folder: Path, exc: OSError, kept: str) -> ResultsWriteError:
+    """The one-line error of a failed write into ``folder``; ``kept`` says what stayed."""
+    where = f" ({exc.filename})" if exc.filename else ""
+    return ResultsWriteError(f"--out {folder}: cannot write the results: "
+                             f"{exc.strerror or exc}{where}; {kept}")
 
 
 class ResultsFolder:
-    """The folder ``final`` (created or replaced whole by :meth:`commit`).
+    """The folder ``final``, created or replaced whole by :meth:`commit`.
+
+    Parameters
+    ----------
+    final : Path
+        The folder asked for (``--out``).
+    command : str
+        The command line recorded in the manifest.
+    force : bool
+        Write even if ``final`` holds files msds did not write; they are set aside.
+    scenario_digest : str, optional
+        Recorded in the manifest.
 
     Raises
     ------
     ValueError
-        One line if ``final`` is a file or its parent cannot be written.
+        One line: ``final`` is busy (another command), foreign (unless ``force``), a
+        file, the current folder, or cannot be written.
     """
 
-    def __init__(self, final: Path, command: str = "msds", force: bool = False) -> None:
+    def __init__(self, final: Path, command: str = "msds", force: bool = False,
+                 scenario_digest: str | None = None) -> None:
         self.final = Path(final)
         self.command = command
+        self.scenario_digest = scenario_digest
+        self.set_aside: Path | None = None
         check_replaceable(self.final, force)
-        parent = self.final.parent
-        self.work = parent / f".{self.final.name}.partial-{os.getpid()}"
-        for stale in parent.glob(f".{self.final.name}.partial-*") if parent.is_dir() else ():
-            shutil.rmtree(stale, ignore_errors=True)
+        self._lock = FolderLock(self.final).acquire()
         try:
-            self.work.mkdir(parents=True)
-        except OSError as exc:
-            raise ValueError(f"--out {self.final}: cannot write there: "
-                             f"{exc.strerror or exc}") from None
+            self._foreign = force and bool(foreign_files(self.final))
+            parent = self.final.parent
+            self.work = parent / f".{self.final.name}.partial-{os.getpid()}"
+            for stale in parent.glob(f".{self.final.name}.partial-*"):
+                shutil.rmtree(stale, ignore_errors=True)  # ours; their writer is gone
+            try:
+                self.work.mkdir(parents=True)
+            except OSError as exc:
+                raise ValueError(f"--out {self.final}: cannot write there: "
+                                 f"{exc.strerror or exc}") from None
+        except BaseException:
+            self._lock.release()
+            raise
 
     def commit(self) -> None:
         """Put the written run in place of ``final`` (see the module docstring), with its
-        manifest."""
-        manifest = {"written_by": "msds", "command": self.command,
-                    "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                    "files": [f for f in _files(self.work) if f != MANIFEST]}
-        (self.work / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n",
-                                          encoding="utf-8")
-        old = None
-        if self.final.exists():
-            old = self.final.parent / f".{self.final.name}.old-{os.getpid()}"
-            shutil.rmtree(old, ignore_errors=True)
-            os.replace(self.final, old)
-        os.replace(self.work, self.final)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+        manifest; a folder that held foreign files is set aside, not deleted.
+
+        Raises
+        ------
+        ResultsWriteError
+            The manifest could not be written; the partial run is discarded.
+        """
+        try:
+            try:
+                write_manifest(self.work, self.command, scenario_digest=self.scenario_digest)
+            except OSError as exc:
+                if exc.errno not in WRITE_ERRNOS:
+                    raise
+                shutil.rmtree(self.work, ignore_errors=True)
+                raise write_failure(self.final, exc, "nothing was replaced") from exc
+            old = None
+            if self.final.exists() and self._foreign:
+                self.set_aside = set_aside(self.final)
+            elif self.final.exists():
+                old = self.final.parent / f".{self.final.name}.old-{os.getpid()}"
+                shutil.rmtree(old, ignore_errors=True)
+                os.replace(self.final, old)
+            os.replace(self.work, self.final)
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
+        finally:
+            self._lock.release()
 
     def discard(self) -> None:
         """Remove the partial run (the old folder stays)."""
-        shutil.rmtree(self.work, ignore_errors=True)
+        try:
+            shutil.rmtree(self.work, ignore_errors=True)
+        finally:
+            self._lock.release()
+
+
+class OpenResultsFolder:
+    """The folder ``folder``, written into in place for one command (a context manager).
+
+    On entry: refused as :class:`ResultsFolder` is (busy, foreign unless ``force``,
+    not writable); with ``force`` a foreign folder is set aside and a new one begun;
+    the folder is created and its manifest written with ``complete: false``. On exit
+    (however the command ended) the manifest lists every file now in it; ``complete``
+    is true only if the block ended without an exception.
+
+    Parameters
+    ----------
+    folder : Path
+        The folder (``--out``).
+    command : str
+        The command line recorded in the manifest.
+    force : bool
+        Set a folder holding files msds did not write aside instead of refusing it.
+    folders : tuple of str
+        Sub-folders written file by file whose content is msds's (``("points",)``).
+    scenario_digest : str, optional
+        Recorded in the manifest.
+    """
+
+    def __init__(self, folder: Path, command: str, force: bool = False,
+                 folders: tuple[str, ...] = (), scenario_digest: str | None = None) -> None:
+        self.folder = Path(folder)
+        self.command = command
+        self.force = force
+        self.folders = folders
+        self.scenario_digest = scenario_digest
+        self.set_aside: Path | None = None
+        self._lock = FolderLock(self.folder)
+
+    def __enter__(self) -> OpenResultsFolder:
+        check_replaceable(self.folder, self.force)
+        self._lock.acquire()
+        try:
+            if self.force and foreign_files(self.folder):
+                self.set_aside = set_aside(self.folder)
+            self.folder.mkdir(parents=True, exist_ok=True)
+            self._write(complete=False)
+        except BaseException:
+            self._lock.release()
+            raise
+        return self
+
+    def _write(self, complete: bool) -> None:
+        write_manifest(self.folder, self.command, complete=complete, folders=self.folders,
+                       scenario_digest=self.scenario_digest)
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        try:
+            self._write(complete=exc_type is None)
+        except OSError as failure:
+            if exc is None and failure.errno in WRITE_ERRNOS:
+                raise write_failure(self.folder, failure,
+                                    "the files written before are kept") from failure
+            if exc is None:
+                raise
+            # else the block's own exception is the one to report
+        finally:
+            self._lock.release()
+        if isinstance(exc, OSError) and exc.errno in WRITE_ERRNOS:
+            raise write_failure(self.folder, exc, "the files written before are kept") \
+                from exc

@@ -49,7 +49,13 @@ from scenarios.cosim.system.description import SystemDescription, load_system
 from scenarios.cosim.udp.controller_handle import UDPControllerHandle
 from scenarios.runs.interruption import StopRequest
 from scenarios.runs.machine_stability import machine_stability
-from scenarios.runs.results_folder import ResultsFolder, check_replaceable
+from scenarios.runs.results_folder import (
+    WRITE_ERRNOS,
+    ResultsFolder,
+    set_aside_note,
+    write_failure,
+)
+from scenarios.runs.scenario_digest import scenario_digest
 from scenarios.runs.scenario_file import Scenario
 from scenarios.runs.units_setup import (
     build_needed_fmus,
@@ -240,38 +246,59 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
     ``interrupted``, what was computed is written) and starts no further one.
     ``warn``: called with each line of
     :func:`~scenarios.runs.plausibility.plausibility_warnings` before the runs.
-    ``force``: replace ``out_dir`` even if it holds files msds did not write (else
-    :class:`~scenarios.runs.results_folder.ForeignFolderError` before anything runs).
+    ``force``: write even if ``out_dir`` holds files msds did not write (else
+    :class:`~scenarios.runs.results_folder.ForeignFolderError` before anything runs);
+    that folder is then kept, renamed, and ``warn`` says where.
+
+    Raises
+    ------
+    ValueError
+        Before anything runs: ``out_dir`` foreign, busy (another command writes it), a
+        file, the current folder or not writable. After:
+        :class:`~scenarios.runs.results_folder.ResultsWriteError` if the results could
+        not be written (disk full, read-only); an earlier run in ``out_dir`` stays.
     """
     from amb_nmcm.capacity import bearing_capacity_curves
     from scenarios.runs.plausibility import plausibility_warnings
 
     backend = backend or scenario.simulation.backend
-    check_replaceable(out_dir, force)  # a folder of the user's: refused before anything
-    model, system = prepare(scenario)
-    for line in plausibility_warnings(scenario, model) if warn is not None else ():
-        warn(line)
-    build_needed_fmus(system, backend, fmu_dir)
-    check_fmu_files(system, scenario)  # a bad FMU is refused before anything is written
-    check_udp_addresses(system, scenario)  # and so is a bad UDP address
-    setting = _RunSetting(scenario, model, system, backend, show_progress, fmu_dir,
-                          RealTimeSettings(scenario.simulation.step_s) if realtime else None,
-                          stop, bearing_capacity_curves(model.amb))
-    folder = ResultsFolder(out_dir, f"msds run {scenario.source}", force)
+    digest = scenario_digest(scenario.source) if Path(scenario.source).is_file() else None
+    # a folder of the user's, or one another command writes, is refused before anything
+    folder = ResultsFolder(out_dir, f"msds run {scenario.source}", force, digest)
     runs: list[ModelRun] = []
     try:
+        model, system = prepare(scenario)
+        for line in plausibility_warnings(scenario, model) if warn is not None else ():
+            warn(line)
+        build_needed_fmus(system, backend, fmu_dir)
+        check_fmu_files(system, scenario)  # a bad FMU is refused before anything is written
+        check_udp_addresses(system, scenario)  # and so is a bad UDP address
+        setting = _RunSetting(scenario, model, system, backend, show_progress, fmu_dir,
+                              RealTimeSettings(scenario.simulation.step_s) if realtime
+                              else None, stop, bearing_capacity_curves(model.amb))
         for amb_model in scenario.info.amb_models:
             if stop is not None and stop.requested:
                 break
             runs.append(_run_one(setting, amb_model, folder.work, runs))
-    except BaseException:
+    except BaseException as exc:
+        if isinstance(exc, OSError) and exc.errno in WRITE_ERRNOS:
+            folder.discard()  # a half-written run is no record: the old folder stays
+            raise write_failure(out_dir, exc, "nothing was replaced (an earlier run there "
+                                "is as it was)") from exc
         if not runs:
             folder.discard()
             raise
-        folder.commit()  # the finished models are a true record of their own
+        _commit(folder, warn)  # the finished models are a true record of their own
         raise
-    folder.commit()
+    _commit(folder, warn)
     return runs
+
+
+def _commit(folder: ResultsFolder, warn: Callable[[str], None] | None) -> None:
+    folder.commit()
+    note = set_aside_note(folder.final, folder.set_aside)
+    if note is not None and warn is not None:
+        warn(note)
 
 
 @dataclass(frozen=True)

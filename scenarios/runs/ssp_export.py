@@ -30,12 +30,14 @@ record every step) and the supervision (touchdown, current saturation).
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 from typing import Any
 
 from fmus.model_data.records import ModelFileError
 from scenarios.cosim.handles.unit_handle import VariableInfo
 from scenarios.cosim.ssp.package import (
+    SSD_FILE,
     SSPComponent,
     SSPConnection,
     SSPConnector,
@@ -51,6 +53,7 @@ from scenarios.cosim.system.description import (
     SystemDescription,
     connection_pairs,
 )
+from scenarios.runs.results_manifest import check_writable
 from scenarios.runs.run import master_settings, prepare
 from scenarios.runs.scenario_file import Scenario
 from scenarios.runs.units_setup import (
@@ -302,6 +305,13 @@ def export_ssp(scenario: Scenario, out: str | Path, amb_model: str | None = None
         raise SSPExportError(f"--out {out} is a folder; give the .ssp file to write")
     if not out.parent.is_dir():
         raise SSPExportError(f"--out {out}: folder {out.parent} does not exist")
+    if out.exists() and not _is_ssp(out):
+        raise SSPExportError(f"--out {out}: is not an SSP package (no {SSD_FILE}); nothing "
+                             "was touched; give a new .ssp file")
+    try:
+        check_writable(out.parent, named=out)  # a read-only file system: refused before the build
+    except ValueError as exc:
+        raise SSPExportError(str(exc)) from None
     try:
         system = ssp_system(scenario, amb_model, fmu_dir, standalone)
     except SSPExportError:
@@ -312,3 +322,15 @@ def export_ssp(scenario: Scenario, out: str | Path, amb_model: str | None = None
         return write_ssp(system, out)
     except SSPError as exc:
         raise SSPExportError(f"{Path(scenario.source).name}: {exc}") from None
+    except OSError as exc:  # disk full meanwhile: the earlier file stays as it was
+        raise SSPExportError(f"--out {out}: cannot write: {exc.strerror or exc}; an earlier "
+                             f"{out.name} is as it was") from None
+
+
+def _is_ssp(path: Path) -> bool:
+    """True if ``path`` is a zip archive holding an SSP system structure."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return SSD_FILE in archive.namelist()
+    except (OSError, zipfile.BadZipFile):
+        return False

@@ -38,21 +38,32 @@ from amb_nmcm.force_law import make_force_law
 from amb_nmcm.parameters import AMBParameters
 from fmus.model_data.amb_section import load_amb
 from fmus.model_data.records import BASE_KEY, DEFAULT_MODEL_FILE
+from scenarios.runs.results_manifest import check_writable
 
-__all__ = ["base_reference", "check_model_target", "model_file_text", "write_calibrated_model"]
+__all__ = ["WRITTEN_BY", "base_reference", "check_model_target", "model_file_text",
+           "write_calibrated_model"]
 
 _OPTION = "--write-model"
 
 
-def check_model_target(path: Path) -> Path:
+#: The line a model file written by ``--write-model`` holds (an existing file without it
+#: is the user's and is not overwritten).
+WRITTEN_BY = f"# Written by: msds fem compare {_OPTION} <this file>"
+
+
+def check_model_target(path: Path | str) -> Path:
     """``path`` if a model file can be written there, else one :class:`ValueError` line.
 
-    Refused: a folder; a file in a folder that does not exist, or is a file; the
-    reference model itself (the file is based on it); a read-only file or folder.
+    Refused: a folder, or a name ending in a path separator (a folder meant); a file in
+    a folder that does not exist, or is a file; the reference model itself (the file is
+    based on it); an existing file msds did not write (no :data:`WRITTEN_BY` line); a
+    file or folder that cannot be written (tried with a probe file, so a read-only
+    file system is refused before the comparison runs, for root too).
     """
+    text = str(path)
     path = Path(path)
-    if path.is_dir():
-        raise ValueError(f"{_OPTION} {path}: is a folder; give the .toml model file to write")
+    if path.is_dir() or text.endswith(("/", os.sep)):
+        raise ValueError(f"{_OPTION} {text}: is a folder; give the .toml model file to write")
     if not path.parent.is_dir():
         why = (f"{path.parent} is a file, not a folder" if path.parent.exists()
                else f"folder {path.parent} does not exist")
@@ -60,11 +71,18 @@ def check_model_target(path: Path) -> Path:
     if path.resolve() == DEFAULT_MODEL_FILE.resolve():
         raise ValueError(f"{_OPTION} {path}: is the reference model the calibrated file is "
                          "based on; give another file")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise ValueError(f"{_OPTION} {path}: cannot be written: the file is read-only")
-    if not os.access(path.parent, os.W_OK | os.X_OK):
-        raise ValueError(f"{_OPTION} {path}: cannot be written: folder {path.parent} is "
-                         "read-only")
+    if path.exists():
+        try:
+            ours = WRITTEN_BY in path.read_text(encoding="utf-8", errors="replace")
+        except OSError as exc:
+            raise ValueError(f"{_OPTION} {path}: cannot be read: {exc.strerror or exc}") \
+                from None
+        if not ours:
+            raise ValueError(f"{_OPTION} {path}: is a file msds did not write (no "
+                             f"'{WRITTEN_BY}' line); nothing was touched; give a new file")
+        if not os.access(path, os.W_OK):
+            raise ValueError(f"{_OPTION} {path}: cannot be written: the file is read-only")
+    check_writable(path.parent, _OPTION, named=path)
     return path
 
 
@@ -124,7 +142,7 @@ def model_file_text(fitted: dict[str, float], reference: AMBParameters, table: F
         *(["# error at the centre."] if with_k_s else []),
         f"# FEM table: amb_nmcm/fem/force_table.json (NGSolve {table.ngsolve_version};",
         f"# mesh {mesh}).",
-        f"# Written by: msds fem compare {_OPTION} <this file>; run it again after a change",
+        f"{WRITTEN_BY}; run it again after a change",
         "# of the reference model's [amb]. README, \"The bearing checked by finite elements\".",
         "#",
     ]

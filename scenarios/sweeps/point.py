@@ -12,7 +12,6 @@ the waterfalls, trends and stability studies need, without the time series.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 import re
 import time
@@ -22,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from fmus.model_data.records import ModelFileError, build_record
+from scenarios.runs.scenario_digest import scenario_digest
 from scenarios.runs.scenario_file import Scenario, load_scenario
 
 __all__ = ["json_ready", "point_key", "point_payload", "run_point", "scenario_digest",
@@ -78,28 +78,6 @@ def point_key(overrides: dict[str, Any], amb_model: str) -> str:
              for k, v in overrides.items()]
     key = "__".join([*parts, amb_model])
     return re.sub(r"[^A-Za-z0-9._=+-]", "-", key)
-
-
-def scenario_digest(scenario_file: str | Path) -> str:
-    """SHA-256 (hex, 16 digits) of what a point's result depends on besides its
-    overrides: the scenario file's bytes, the model file's (and those it is based on,
-    :func:`fmus.model_data.records.model_files`) and the system file's, and the units'
-    sources (:func:`fmus.build.source_digest`, which the FMUs are built from).
-    A point whose digest changed is a new point (:class:`~scenarios.sweeps.executors.PointStore`).
-    """
-    from fmus.build import source_digest
-    from fmus.model_data.records import model_files
-    from scenarios.cosim.system.description import DEFAULT_SYSTEM_FILE
-
-    path = Path(scenario_file).resolve()
-    scenario = load_scenario(path)
-    digest = hashlib.sha256()
-    for part in (path, *model_files(scenario.model_path()),
-                 scenario.system_path() or DEFAULT_SYSTEM_FILE):
-        data = Path(part).read_bytes()
-        digest.update(f"{len(data)}\0".encode() + data)
-    digest.update(source_digest().encode())
-    return digest.hexdigest()[:16]
 
 
 def point_payload(scenario_file: str | Path, overrides: dict[str, Any], amb_model: str,

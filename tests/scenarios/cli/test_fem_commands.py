@@ -173,7 +173,7 @@ def test_a_failed_write_keeps_the_old_file(tmp_path, monkeypatch):
     """The file is put in place by one rename: if that fails, the old file is intact and
     no temporary file is left."""
     target = tmp_path / "m.toml"
-    target.write_text("kept\n")
+    target.write_text(f"{fem_model_file.WRITTEN_BY}\nkept\n")  # an earlier one of msds's
     params, table = load_model().amb, read_force_table()
     fitted = {name: getattr(load_model(CALIBRATED_MODEL).amb.geometry, name) for name in FITTED}
 
@@ -184,8 +184,23 @@ def test_a_failed_write_keeps_the_old_file(tmp_path, monkeypatch):
     with pytest.raises(ValueError, match=r"--write-model .*m\.toml: cannot be written: "
                                          "Permission denied"):
         fem_model_file.write_calibrated_model(fitted, params, table, target)
-    assert target.read_text() == "kept\n"
+    assert target.read_text() == f"{fem_model_file.WRITTEN_BY}\nkept\n"
     assert [p.name for p in tmp_path.iterdir()] == ["m.toml"]
+
+
+@pytest.mark.parametrize("name", ["thesis.toml", "newdir/"])
+def test_write_model_never_overwrites_a_users_file_or_makes_a_folder_a_file(tmp_path, capsys,
+                                                                          name):
+    """X14: a file msds did not write, or a name meant as a folder, is refused in one line
+    before anything runs; nothing is created or changed."""
+    (tmp_path / "thesis.toml").write_text("[amb]\n# mine\n")
+    target = f"{tmp_path}/{name}"
+    assert main(["fem", "compare", "--out", str(tmp_path / "fem"), "--write-model",
+                 target]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"msds: error: --write-model {target}")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis.toml"]
+    assert (tmp_path / "thesis.toml").read_text() == "[amb]\n# mine\n"
 
 
 def test_base_is_absolute_on_another_drive(monkeypatch, tmp_path):

@@ -152,8 +152,7 @@ def test_an_out_path_that_is_a_file_is_one_line_and_exit_2(tmp_path, capsys):
     path = _case(tmp_path, [("stop_time_s = 3.0", "stop_time_s = 0.01"), ONE_MODEL])
     assert _run(path, out) == 2
     err = capsys.readouterr().err.strip()
-    assert err == f"msds: error: --out {out}: is a file; expected a folder (it is created " \
-                  "or replaced whole)"
+    assert err == f"msds: error: --out {out}: is a file; expected a folder"
     assert out.read_text() == "not a folder"
 
 
