@@ -138,5 +138,9 @@ def sensitivity_command(args: argparse.Namespace) -> int:
                               scheduler=args.scheduler, progress=not args.no_progress,
                               measure=not args.model_only, force=args.force)
     print_table(outcome.summary)
+    if outcome.set_aside is not None:
+        from scenarios.runs.results_folder import set_aside_note
+
+        print(set_aside_note(out, outcome.set_aside))
     print(f"wrote {out / 'sensitivity.json'} and {out / 'sensitivity.png'}")
     return 0

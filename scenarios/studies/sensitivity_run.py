@@ -67,9 +67,11 @@ def least_damped_mode(functions: SensitivityFunctions) -> dict[str, float] | Non
 class SensitivityOutcome:
     """What :func:`run_sensitivity` found: ``summary`` (the JSON) and the folder."""
 
-    def __init__(self, summary: dict[str, Any], folder: Path) -> None:
+    def __init__(self, summary: dict[str, Any], folder: Path,
+                 set_aside: Path | None = None) -> None:
         self.summary = summary
         self.folder = folder
+        self.set_aside = set_aside  # where --force kept a folder of the user's
 
 
 def plot_sensitivity(path: Path, models: dict[str, SensitivityFunctions],
@@ -202,4 +204,4 @@ def run_sensitivity(scenario_file: str | Path, out_dir: Path, settings: Sensitiv
         folder.discard()
         raise
     folder.commit()
-    return SensitivityOutcome(summary, out_dir)
+    return SensitivityOutcome(summary, out_dir, folder.set_aside)
