@@ -15,6 +15,12 @@ changes, when one is missing, or on ``force``. The FMUs are written next to each
 other and replaced atomically, the manifest last. After a build, the cache entries no
 FMU used for 30 days are removed (:mod:`fmus.cache_pruning`).
 
+Interrupted builds. Everything a build puts in the temporary directory is under one
+folder of its own (:func:`fmus.build_scratch.build_scratch`), removed when the build
+ends, by an error or a signal too; its child processes end with it, ``kill -9``
+included (:mod:`fmus.child_processes`); a build starts by removing the folders of builds
+killed before (:func:`fmus.build_scratch.remove_stale_scratch`).
+
 The model description is generated in this process from the imported unit classes
 (pythonfmu instantiates each slave): after editing a unit, build in a fresh process.
 """
@@ -36,6 +42,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from fmus.build_scratch import build_scratch, remove_stale_scratch
 from fmus.cache_pruning import prune_caches
 from fmus.example_fmus import build_operation_signals, build_pid_board
 from fmus.fmu_binary import FMUBinaryError, compile_shim, install_binaries, runtime_record
@@ -352,12 +359,14 @@ def build_script_fmus(scripts: dict[str, Path], dest: Path) -> dict[str, Path]:
         raise FMUBuildError(f"build_script_fmus: the model identifiers {sorted(scripts)} "
                             f"must differ from the units' {sorted(FMU_SCRIPTS)}")
     dest = Path(dest)
-    _build_scripts(REPO_ROOT, {n: Path(p).resolve() for n, p in scripts.items()}, dest)
-    paths = {name: dest / f"{name}.fmu" for name in scripts}
-    try:
-        warm_kernel_caches(paths)
-    except RuntimeError as exc:
-        raise FMUBuildError(str(exc)) from None
+    remove_stale_scratch()
+    with build_scratch():
+        _build_scripts(REPO_ROOT, {n: Path(p).resolve() for n, p in scripts.items()}, dest)
+        paths = {name: dest / f"{name}.fmu" for name in scripts}
+        try:
+            warm_kernel_caches(paths)
+        except RuntimeError as exc:
+            raise FMUBuildError(str(exc)) from None
     return paths
 
 
@@ -388,6 +397,7 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
     from pythonfmu.osutil import get_platform
 
     dest = default_dest() if dest is None else Path(dest)
+    remove_stale_scratch()  # what builds killed before could not remove
     digest = source_digest(REPO_ROOT)
     paths = fmu_paths(dest)
     manifest = _read_manifest(dest)
@@ -400,7 +410,8 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
                             f"platform {get_platform()!r}; the FMUs cannot run here")
     (dest / _MANIFEST).unlink(missing_ok=True)
     started = time.perf_counter()
-    paths, digest = _build_all(REPO_ROOT, dest)
+    with build_scratch():
+        paths, digest = _build_all(REPO_ROOT, dest)
     pruned = prune_caches()  # the caches' entries no FMU used for 30 days
     manifest = {
         "sha256": digest,

@@ -8,9 +8,10 @@ linked with ``-static-libgcc`` so they need only ``KERNEL32.dll`` and ``msvcrt.d
 from __future__ import annotations
 
 import shutil
-import subprocess
 from collections.abc import Sequence
 from pathlib import Path
+
+from fmus.child_processes import run_child
 
 __all__ = ["COMPILERS", "CompileError", "compile_shared_library", "compiler_for",
            "fmi2_headers"]
@@ -88,7 +89,7 @@ def compile_shared_library(source: Path | Sequence[Path], out: Path, flags: Sequ
     command = [gcc, "-shared", *COMPILERS[platform][1], *flags, *includes, "-o", str(out),
                *(str(s) for s in sources), *libraries]
     try:
-        done = subprocess.run(command, capture_output=True, text=True, check=False)
+        done = run_child(command, capture_output=True, text=True, check=False)
     except OSError as exc:
         raise CompileError(f"cannot run {name} ({gcc}): {exc}") from None
     if done.returncode != 0:

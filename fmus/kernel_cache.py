@@ -28,6 +28,7 @@ import textwrap
 import time
 from pathlib import Path
 
+from fmus.child_processes import run_child
 from fmus.fmu_bootstrap import cache_homes
 
 __all__ = ["UNITS", "VARIANTS", "KernelExportError", "compiled_store", "export_unit_kernels",
@@ -109,10 +110,9 @@ def _compile(packages: Path, name: str, script: Path, timeout_s: float) -> None:
         env["NUMBA_CACHE_DIR"] = cache
         env["LDSHARED"] = _link_command()  # distutils links with it (no run path)
         try:
-            done = subprocess.run([sys.executable, "-I", "-B", str(script), str(packages),
-                                   UNITS[name], variants], cwd=cache, env=env,
-                                  capture_output=True, text=True, timeout=timeout_s,
-                                  check=False)
+            done = run_child([sys.executable, "-I", "-B", str(script), str(packages),
+                              UNITS[name], variants], cwd=cache, env=env,
+                             capture_output=True, text=True, timeout=timeout_s, check=False)
         except subprocess.TimeoutExpired:
             raise KernelExportError(f"compiling the {name} kernels took over {timeout_s:g} s"
                                     ) from None
@@ -180,9 +180,9 @@ def warm_kernel_caches(paths: dict[str, Path], timeout_s: float = 600.0) -> floa
     env = _host_env()
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="msds_warm_") as cwd:
-        done = subprocess.run([sys.executable, "-c", _SCRIPT, json.dumps(runs)], cwd=cwd,
-                              env=env, capture_output=True, text=True, timeout=timeout_s,
-                              check=False)
+        done = run_child([sys.executable, "-c", _SCRIPT, json.dumps(runs)], cwd=cwd,
+                         env=env, capture_output=True, text=True, timeout=timeout_s,
+                         check=False)
     if done.returncode != 0:
         tail = (done.stderr or done.stdout).strip().splitlines()[-5:]
         raise RuntimeError("compiling the FMUs' kernels failed: " + " | ".join(tail))

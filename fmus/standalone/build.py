@@ -27,7 +27,6 @@ import hashlib
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import uuid
@@ -35,6 +34,8 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
+from fmus.build_scratch import build_scratch, remove_stale_scratch
+from fmus.child_processes import run_child
 from fmus.gcc import fmi2_headers
 from fmus.standalone.model_data import write_model_data
 from fmus.standalone.unit_plans import (
@@ -79,7 +80,7 @@ def _compiler_version(compiler: str) -> str:
     path = shutil.which(compiler)
     if path is None:
         return "missing"
-    done = subprocess.run([path, "--version"], capture_output=True, text=True, check=False)
+    done = run_child([path, "--version"], capture_output=True, text=True, check=False)
     return done.stdout.splitlines()[0] if done.stdout else "unknown"
 
 
@@ -190,9 +191,9 @@ def _kernel_objects(plan: list[dict[str, object]], work: Path) -> dict[str, obje
     plan_path.write_text(json.dumps(plan), encoding="utf-8")
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(REPO_ROOT), env.get("PYTHONPATH", "")])
-    done = subprocess.run([sys.executable, "-m", "fmus.standalone.kernel_objects",
-                           str(plan_path), str(work)], capture_output=True, text=True,
-                          env=env, check=False, cwd=REPO_ROOT)
+    done = run_child([sys.executable, "-m", "fmus.standalone.kernel_objects",
+                      str(plan_path), str(work)], capture_output=True, text=True,
+                     env=env, check=False, cwd=REPO_ROOT)
     if done.returncode != 0:
         tail = (done.stderr or done.stdout).strip().splitlines()[-5:]
         raise StandaloneBuildError("compiling the entry kernels failed: " + " | ".join(tail))
@@ -228,7 +229,7 @@ def _link(platform: str, name: str, work: Path, objects: dict[str, object]) -> P
                     f"-Wl,--version-script={_C_DIR / 'exports.map'}"]
     else:  # only the functions marked for export (FMI2_Export): the FMI 2.0 ones
         command += ["-Wl,--exclude-all-symbols"]
-    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    done = run_child(command, capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise StandaloneBuildError(f"linking the {platform} binary of {name} failed: "
                                    + done.stderr.strip()[-2000:])
@@ -287,6 +288,7 @@ def build_standalone_fmus(dest: Path | None = None, force: bool = False,
     StandaloneBuildError
         If a step fails (with the compiler's or numba's last lines).
     """
+    remove_stale_scratch()  # what builds killed before could not remove
     parameters = baked_parameters(parameters)
     dest = parameters_dest(parameters) if dest is None else Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
@@ -300,9 +302,10 @@ def build_standalone_fmus(dest: Path | None = None, force: bool = False,
         except (OSError, ValueError):
             pass
     platforms = {}
-    for name in UNITS:
-        _, built = _build_one(name, dest, digest, dict((parameters or {}).get(name, {})))
-        platforms[name] = built
+    with build_scratch():  # every temporary file, the children's too (fmus.build_scratch)
+        for name in UNITS:
+            _, built = _build_one(name, dest, digest, dict((parameters or {}).get(name, {})))
+            platforms[name] = built
     manifest = {"digest": digest, "platforms": platforms}
     manifest_path.write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
     return paths

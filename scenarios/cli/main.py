@@ -13,9 +13,8 @@
     Sensitivity functions of the control axes (linear models and stepped-sine
     co-simulation), peak |S| and ISO 14839-3 zone per axis (see
     :mod:`scenarios.cli.sensitivity_command`).
-``msds build [--force]``
-    Build the DualRotor, AMB and Controller FMUs into ``build/fmus`` (``msds run``
-    does this itself when a source or the model data changed).
+``msds build [--force] [--dest DIR] [--standalone]``
+    Build the FMUs into ``build/fmus`` (see :mod:`scenarios.cli.build_command`).
 ``msds export-ssp [SCENARIO] --out FILE.ssp [--amb-model nmcm|linear]``
     Write the scenario's whole system (its FMUs, the operation signals as an FMU, the
     connections, the parameter values the master sets, the step and stop time) as an
@@ -108,13 +107,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="scenario TOML (default: scenarios/fig10_loaded.toml)")
     integ.add_argument("--stop-time-s", type=float, help="run length (s), default the scenario's")
     integ.add_argument("--json", action="store_true", help="print JSON")
-    build = sub.add_parser("build", help="build the FMUs into build/fmus")
-    build.add_argument("--force", action="store_true", help="rebuild even if up to date")
-    build.add_argument("--dest", type=Path,
-                       help="folder (default build/fmus; standalone: build/fmus-standalone)")
-    build.add_argument("--standalone", action="store_true",
-                       help="the standalone FMUs: compiled, no Python at run time, binaries "
-                       "for linux64 and win64 (needs gcc; mingw-w64 for win64)")
+    from scenarios.cli.build_command import add_parser as add_build_parser
+
+    add_build_parser(sub)
     phys = sub.add_parser("physics", help="physics-core report of a model")
     phys.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
     phys.add_argument("--out", type=Path, default=Path("out/physics"), help="output folder")
@@ -331,35 +326,6 @@ def _integrator(args: argparse.Namespace) -> int:
     return 0
 
 
-def _build_standalone(args: argparse.Namespace) -> int:
-    from fmus.standalone.build import build_standalone_fmus, built_platforms
-
-    t0 = time.perf_counter()
-    paths = build_standalone_fmus(args.dest, force=args.force)
-    platforms = built_platforms(next(iter(paths.values())).parent)
-    for name, path in paths.items():
-        print(f"{name}: {path} ({', '.join(platforms.get(name, []))}; no Python needed)")
-    print(f"({time.perf_counter() - t0:.1f} s)")
-    return 0
-
-
-def _build(args: argparse.Namespace) -> int:
-    from fmus.build import EXAMPLE_FMU, SIGNALS_FMU, build_fmus
-
-    if args.standalone:
-        return _build_standalone(args)
-    t0 = time.perf_counter()
-    paths = build_fmus(args.dest, force=args.force)
-    for name, path in paths.items():
-        print(f"{name}: {path}")
-    example = next(iter(paths.values())).with_name(EXAMPLE_FMU)
-    print(f"{example.stem}: {example} (the example vendor controller, C)")
-    signals = example.with_name(SIGNALS_FMU)
-    print(f"{signals.stem}: {signals} (the operation signals of an exported SSP, C)")
-    print(f"({time.perf_counter() - t0:.1f} s)")
-    return 0
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``msds`` console command."""
     from fmus.build import FMUBuildError
@@ -367,11 +333,12 @@ def main(argv: list[str] | None = None) -> int:
     from scenarios.cosim.handles.unit_handle import UnitCallError
 
     args = _parser().parse_args(argv)
+    from scenarios.cli.build_command import build_command
     from scenarios.cli.fem_commands import fem_command
     from scenarios.cli.sensitivity_command import sensitivity_command
     from scenarios.cli.sweep_commands import paper_command, sweep_command
 
-    commands = {"run": _run, "build": _build, "physics": _physics, "modes": _modes,
+    commands = {"run": _run, "build": build_command, "physics": _physics, "modes": _modes,
                 "sweep": sweep_command, "paper": paper_command, "export-ssp": _export_ssp,
                 "masters": _masters, "integrator": _integrator,
                 "controller-server": _controller_server,
