@@ -303,7 +303,7 @@ def _build_scripts(root: Path, scripts: dict[str, Path], dest: Path) -> str:
         try:
             shim = compile_shim(Path(tmp) / "shim.so")
         except FMUBinaryError as exc:
-            raise FMUBuildError(str(exc)) from None
+            raise FMUBuildError(str(exc)) from exc
         record = runtime_record()
         built = {}
         for name, script in staged.items():
@@ -330,11 +330,11 @@ def _build_all(root: Path, dest: Path) -> tuple[dict[str, Path], str]:
         build_pid_board(dest)
         build_operation_signals(dest)
     except CompileError as exc:
-        raise FMUBuildError(str(exc)) from None
+        raise FMUBuildError(str(exc)) from exc
     try:
         warm_kernel_caches(paths)
     except RuntimeError as exc:
-        raise FMUBuildError(str(exc)) from None
+        raise FMUBuildError(str(exc)) from exc
     return paths, digest
 
 
@@ -366,7 +366,7 @@ def build_script_fmus(scripts: dict[str, Path], dest: Path) -> dict[str, Path]:
         try:
             warm_kernel_caches(paths)
         except RuntimeError as exc:
-            raise FMUBuildError(str(exc)) from None
+            raise FMUBuildError(str(exc)) from exc
     return paths
 
 

@@ -59,7 +59,13 @@ def stopping_on_signals() -> Iterator[None]:
 
 
 def add_parser(sub: Any) -> None:
-    """The ``build`` sub-command."""
+    """The ``build`` sub-command.
+
+    Parameters
+    ----------
+    sub : argparse subparsers
+        ``msds``'s sub-commands.
+    """
     build = sub.add_parser("build", help="build the FMUs into build/fmus")
     build.add_argument("--force", action="store_true", help="rebuild even if up to date")
     build.add_argument("--dest", type=Path,
@@ -91,7 +97,13 @@ def _build(args: argparse.Namespace) -> None:
 
 
 def build_command(args: argparse.Namespace) -> int:
-    """``msds build``; 0, or 128 + the signal number when a signal stopped it."""
+    """``msds build``; 0, or 128 + the signal number when a signal stopped it.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``force``, ``dest``, ``standalone`` (:func:`add_parser`).
+    """
     t0 = time.perf_counter()
     try:
         with stopping_on_signals():

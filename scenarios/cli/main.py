@@ -37,7 +37,8 @@
     The 2-D FEM of the AMB (see :mod:`scenarios.cli.fem_commands`).
 
 Bad input (a model file with an unknown key, a wrong type, a value out of range)
-ends with one line naming the file and the field, and exit code 2.
+ends with one line naming the file and the field, and exit code 2. ``msds --debug ...``
+prints an error's whole traceback chain (its cause) instead of the line.
 """
 
 from __future__ import annotations
@@ -50,12 +51,17 @@ from pathlib import Path
 
 from fmus.model_data.model import load_model
 from fmus.model_data.records import ModelFileError
+from scenarios.cli.error_output import debug_logging, report_error
 
 __all__ = ["main"]
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="msds", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--debug", action="store_true",
+                        help="on an error, print its whole traceback chain (its cause) "
+                        "instead of one line; log the traceback of a unit's error that "
+                        "ends a run")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="co-simulate a scenario")
     run.add_argument("scenario", nargs="?", type=Path,
@@ -343,24 +349,25 @@ def main(argv: list[str] | None = None) -> int:
                 "masters": _masters, "integrator": _integrator,
                 "controller-server": _controller_server,
                 "fem": fem_command, "sensitivity": sensitivity_command}
-    try:
-        return commands[args.command](args)
-    except (ModelFileError, ValueError) as exc:
-        print(f"msds: error: {exc}", file=sys.stderr)
-        return 2
-    except (FMUBuildError, StandaloneBuildError) as exc:
-        print(f"msds: error: cannot build the FMUs: {exc}", file=sys.stderr)
-        return 2
-    except UnitCallError as exc:
-        print(f"msds: error: {exc}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        if args.command in ("sweep", "paper"):
-            print("msds: interrupted; every finished point is kept in the output's points/ "
-                  "folder, run the same command again to resume", file=sys.stderr)
-        else:
-            print(f"msds {args.command}: interrupted", file=sys.stderr)
-        return 130
+    with debug_logging(args.debug):
+        try:
+            return commands[args.command](args)
+        except (ModelFileError, ValueError) as exc:
+            report_error(f"msds: error: {exc}", exc, args.debug)
+            return 2
+        except (FMUBuildError, StandaloneBuildError) as exc:
+            report_error(f"msds: error: cannot build the FMUs: {exc}", exc, args.debug)
+            return 2
+        except UnitCallError as exc:
+            report_error(f"msds: error: {exc}", exc, args.debug)
+            return 1
+        except KeyboardInterrupt:
+            if args.command in ("sweep", "paper"):
+                print("msds: interrupted; every finished point is kept in the output's "
+                      "points/ folder, run the same command again to resume", file=sys.stderr)
+            else:
+                print(f"msds {args.command}: interrupted", file=sys.stderr)
+            return 130
 
 
 if __name__ == "__main__":

@@ -6,9 +6,12 @@ parallel (local processes, or a Dask cluster with ``scheduler``) and writes each
 point at once, atomically, to ``out_dir/points/<key>.json``::
 
     {"key", "payload", "status": "ok" | "failed", "result": dict | null,
-     "error": "Type: message" | null, "attempts": n, "wall_time_s": x, "worker": "host:pid"}
+     "error": "Type: message" | null, "traceback": str | null, "attempts": n,
+     "wall_time_s": x, "worker": "host:pid"}
 
-(``worker`` is null when the worker died with the point). Calling it again resumes: a point
+(``worker`` is null when the worker died with the point; ``traceback`` is the failed
+attempt's whole traceback chain, down to the exception the task's code raised, where
+``error`` is one line). Calling it again resumes: a point
 whose file exists is taken from disk (``retry_failed=True`` runs the failed ones again); a
 file whose payload differs from the new spec's is an error, never silently mixed in. A
 point whose task raised is tried ``1 + retries`` times, then recorded as failed; the sweep

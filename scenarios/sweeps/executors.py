@@ -36,6 +36,7 @@ import socket
 import tempfile
 import threading
 import time
+import traceback
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures.process import BrokenProcessPool
@@ -49,7 +50,7 @@ if TYPE_CHECKING:
 
 __all__ = ["THREAD_ENV", "BrokenProcessPool", "DaskCluster", "InProcess", "Job",
            "LocalProcesses", "PointStore", "SweepLoop", "atomic_write_text", "call_task",
-           "make_backend", "normalised_payload", "one_line_error"]
+           "make_backend", "normalised_payload", "one_line_error", "traceback_text"]
 
 #: Environment that keeps one worker on one core (numerical libraries' thread pools).
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
@@ -65,6 +66,18 @@ def one_line_error(exc: BaseException) -> str:
     return line if len(line) <= _MAX_ERROR_CHARS else line[:_MAX_ERROR_CHARS - 3] + "..."
 
 
+def traceback_text(exc: BaseException) -> str:
+    """The whole traceback chain of ``exc`` (its causes first), as Python prints it: where
+    a developer finds what a point's one-line error came from.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The task's error (in a worker: the remote traceback is part of its chain).
+    """
+    return "".join(traceback.format_exception(exc))
+
+
 def worker_name() -> str:
     """``"host:pid"`` of this process."""
     return f"{socket.gethostname()}:{os.getpid()}"
@@ -77,8 +90,9 @@ def call_task(task: Callable[[dict], dict], payload: dict) -> dict[str, Any]:
     -------
     dict
         ``ok`` (bool), ``result`` (the task's JSON-normalised dict, or None), ``error``
-        (one-line str or None), ``wall_time_s``, ``worker`` (``host:pid``). A result that is
-        not a JSON-able dict counts as an error of the task.
+        (one-line str or None), ``traceback`` (the error's whole traceback chain, str, or
+        None), ``wall_time_s``, ``worker`` (``host:pid``). A result that is not a JSON-able
+        dict counts as an error of the task.
     """
     worker = worker_name()
     t0 = time.perf_counter()
@@ -89,11 +103,12 @@ def call_task(task: Callable[[dict], dict], payload: dict) -> dict[str, Any]:
         try:
             result = json.loads(json.dumps(result))
         except (TypeError, ValueError) as exc:
-            raise TypeError(f"the task's result is not JSON-able ({exc})") from None
+            raise TypeError(f"the task's result is not JSON-able ({exc})") from exc
     except (Exception, SystemExit) as exc:
         return {"ok": False, "result": None, "error": one_line_error(exc),
-                "wall_time_s": time.perf_counter() - t0, "worker": worker}
-    return {"ok": True, "result": result, "error": None,
+                "traceback": traceback_text(exc), "wall_time_s": time.perf_counter() - t0,
+                "worker": worker}
+    return {"ok": True, "result": result, "error": None, "traceback": None,
             "wall_time_s": time.perf_counter() - t0, "worker": worker}
 
 
@@ -415,7 +430,8 @@ class SweepLoop:
             out = future.result()
         else:
             out = {"ok": False, "result": None, "error": one_line_error(exc),
-                   "wall_time_s": time.perf_counter() - t0, "worker": None}
+                   "traceback": traceback_text(exc), "wall_time_s": time.perf_counter() - t0,
+                   "worker": None}
         if not out["ok"] and job.attempt < self.max_attempts:
             self.queue.appendleft(replace(job, attempt=job.attempt + 1))
             del self.flying[future]
@@ -427,7 +443,8 @@ class SweepLoop:
     def _finish(self, job: Job, out: dict) -> dict:
         record = {"key": job.spec.key, "payload": normalised_payload(job.spec.payload),
                   "status": "ok" if out["ok"] else "failed", "result": out["result"],
-                  "error": out["error"], "attempts": job.attempt,
+                  "error": out["error"], "traceback": out.get("traceback"),
+                  "attempts": job.attempt,
                   "wall_time_s": round(float(out["wall_time_s"]), 6), "worker": out["worker"]}
         self.store.write(record)
         return record

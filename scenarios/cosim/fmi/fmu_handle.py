@@ -18,7 +18,12 @@ from typing import Any
 
 from fmpy.fmi1 import FMICallException
 
-from scenarios.cosim.handles.unit_handle import RealPort, UnitCallError, VariableInfo
+from scenarios.cosim.handles.unit_handle import (
+    RealPort,
+    UnitCallError,
+    VariableInfo,
+    cause_line,
+)
 
 __all__ = ["FMUHandle"]
 
@@ -105,10 +110,12 @@ class FMUHandle:
             status = _STATUS[exc.status] if 0 <= exc.status < len(_STATUS) else str(exc.status)
             self._failed_status = max(self._failed_status, exc.status)
             detail = self.messages[-1] if self.messages else ""
-            raise UnitCallError(self.name, exc.function, status, self.time_s, detail) from None
+            raise UnitCallError(self.name, exc.function, status, self.time_s, detail,
+                                tuple(self.messages)) from exc
         except Exception as exc:  # fmpy raises plain Exception when instantiation fails
-            detail = self.messages[-1] if self.messages else str(exc)
-            raise UnitCallError(self.name, function, "error", self.time_s, detail) from None
+            detail = self.messages[-1] if self.messages else cause_line(exc)
+            raise UnitCallError(self.name, function, "error", self.time_s, detail,
+                                tuple(self.messages)) from exc
 
     def set_parameters(self, values: dict[str, Any]) -> None:
         """Set parameters by name (typed by the model description)."""

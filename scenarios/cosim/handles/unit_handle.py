@@ -8,6 +8,12 @@ small interface (:class:`UnitHandle`), addressed by value reference, so the mast
 algorithm is written once; a failing call raises :class:`UnitCallError` naming the
 unit, the call, the status and the simulation time.
 
+Errors keep their cause: the :class:`UnitCallError` is raised ``from`` the exception the
+unit raised (in process) or that fmpy raised (an FMU), so its traceback chain, printed by
+``msds --debug``, reaches the unit's own code; an FMU's log messages ride along as the
+error's notes. Its message, one line for people, is derived from that cause
+(:func:`cause_line`).
+
 Hot path: :meth:`UnitHandle.set_real` / :meth:`UnitHandle.get_real` take an index
 array prepared once (:meth:`UnitHandle.real_port`) and a float64 buffer; the FMU
 handle passes ctypes views of those buffers, so a macro step allocates nothing
@@ -27,6 +33,7 @@ from fmus.ports import CoSimUnit
 
 __all__ = [
     "NativeHandle",
+    "cause_line",
     "RealPort",
     "UnitCallError",
     "UnitHandle",
@@ -34,21 +41,44 @@ __all__ = [
 ]
 
 
+def cause_line(exc: BaseException) -> str:
+    """One line for people from an exception: its message, led by its type's name when
+    that is a built-in one (``ZeroDivisionError: float division by zero``; the project's
+    own errors name the field or the unit in their message), or the type's name alone.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The cause (e.g. what a unit's ``do_step`` raised).
+    """
+    text = " | ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+    kind = type(exc)
+    if not text:
+        return kind.__name__
+    return f"{kind.__name__}: {text}" if kind.__module__ == "builtins" else text
+
+
 class UnitCallError(RuntimeError):
     """A unit failed: names the unit, the call, the status and the time.
 
     ``verdict_status`` is the run's verdict when it ends on this error (``failed``;
-    a subclass may carry its own, e.g. ``controller lost``).
+    a subclass may carry its own, e.g. ``controller lost``). ``log``: the unit's log
+    messages up to the failure (an FMU's), kept as the error's notes (shown with its
+    traceback, not in its one-line message).
     """
 
     verdict_status = "failed"
 
-    def __init__(self, unit: str, function: str, status: str, time_s: float, detail: str = ""):
+    def __init__(self, unit: str, function: str, status: str, time_s: float, detail: str = "",
+                 log: tuple[str, ...] = ()):
         where = f"at t = {time_s:.6g} s" if math.isfinite(time_s) else "before the first step"
         text = f"unit {unit!r}: {function} returned {status} {where}"
         detail = " | ".join(line.strip() for line in detail.splitlines() if line.strip())
         super().__init__(f"{text}: {detail}" if detail else text)
         self.unit, self.function, self.status, self.time_s = unit, function, status, time_s
+        self.log = tuple(log)
+        for message in self.log:
+            self.add_note(f"{unit} log: {message}")
 
 
 @dataclass(frozen=True)
@@ -113,7 +143,8 @@ class NativeHandle:
         }
 
     def _fail(self, function: str, exc: Exception) -> UnitCallError:
-        return UnitCallError(self.name, function, "error", self.time_s, str(exc))
+        """The error to raise ``from exc`` (which keeps the unit's traceback)."""
+        return UnitCallError(self.name, function, "error", self.time_s, cause_line(exc))
 
     def set_parameters(self, values: dict[str, Any]) -> None:
         """Set parameters by name before initialisation."""

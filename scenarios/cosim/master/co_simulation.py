@@ -39,6 +39,7 @@ Python loop's numbers (tests).
 from __future__ import annotations
 
 import fnmatch
+import logging
 import math
 import time
 from collections.abc import Callable
@@ -82,6 +83,10 @@ from scenarios.cosim.system.description import (
 
 __all__ = ["CoSimulation", "MasterResult", "MasterSettings", "SignalSource", "StepObserver",
            "Verdict"]
+
+#: Where a run that ends on a unit's error logs that error's traceback (DEBUG;
+#: ``msds --debug`` shows it).
+_LOG = logging.getLogger(__name__)
 
 
 @dataclass
@@ -314,6 +319,7 @@ class CoSimulation:
             if self._exchange is not None:
                 self._exchange.sync_times(t0 + state.last_step * h)
         except UnitCallError as exc:
+            _LOG.debug("the run ends on a unit's error", exc_info=exc)
             # a unit that fails on a journal beyond the clearance (an AMB at or past its
             # gap) reports the touchdown that made it fail
             t_end = t0 + max(state.last_step, 1) * h

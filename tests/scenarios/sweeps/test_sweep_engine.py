@@ -26,7 +26,8 @@ from scenarios.sweeps.engine import (
 from tests.scenarios import sweep_tasks
 
 ROOT = Path(__file__).resolve().parents[3]
-FIELDS = {"key", "payload", "status", "result", "error", "attempts", "wall_time_s", "worker"}
+FIELDS = {"key", "payload", "status", "result", "error", "traceback", "attempts",
+          "wall_time_s", "worker"}
 
 
 def _points(n: int, **extra) -> list[PointSpec]:
@@ -53,7 +54,8 @@ def test_all_points_come_back_as_atomic_json_files(tmp_path):
         assert set(record) == FIELDS
         assert record == outcome.records[f"x={i}"]
         assert (record["status"], record["result"]["y"], record["attempts"]) == ("ok", i * i, 1)
-        assert record["error"] is None and record["wall_time_s"] >= 0.05
+        assert record["error"] is None and record["traceback"] is None
+        assert record["wall_time_s"] >= 0.05
         host, pid = record["worker"].rsplit(":", 1)
         assert host and int(pid) != os.getpid()
         workers.add(pid)
