@@ -19,6 +19,10 @@ reference model), or for ``parameters`` (model identifier -> name -> value, e.g.
 scenario's model file, PID gains, unbalance): they become the FMU's start values, and
 such a build goes to a folder of its own, named by their digest
 (:func:`parameters_dest`).
+
+Its child processes (the kernel compiler, gcc) end with it and its temporary files are
+in one folder removed at its end, or by the next build if it was killed
+(:mod:`fmus.build_scratch`, :mod:`fmus.child_processes`).
 """
 
 from __future__ import annotations
