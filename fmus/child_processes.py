@@ -7,7 +7,11 @@ when its parent dies (``prctl(PR_SET_PDEATHSIG, SIGKILL)``, set between fork and
 and kept across exec). A child whose parent died before the request is made ends at
 once. The signal comes when the thread that started the child ends, so a child must
 be started from a thread that lives as long as the build (the main thread does).
-Elsewhere (no ``prctl``) the children run as :func:`subprocess.run` starts them.
+Between fork and exec the child makes only that call and ``getppid`` (libc is loaded
+before, in the parent). Elsewhere (no ``prctl``) the children run as
+:func:`subprocess.run` starts them. (A sweep's workers, Python processes of the project,
+watch their parent instead: :func:`scenarios.sweeps.executors._watch_parent`; a compiler
+or a script holding the GIL in C code could not.)
 
 An exception in the parent while the child runs (a SIGTERM turned into one) kills and
 reaps the child before it propagates (:func:`subprocess.run` does).

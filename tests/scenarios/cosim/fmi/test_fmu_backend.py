@@ -142,6 +142,27 @@ def test_a_failing_fmu_stops_the_run_naming_unit_variable_and_time(
     assert set(Path(tempfile.gettempdir()).iterdir()) - before == set()
 
 
+
+def test_a_failing_fmu_keeps_its_cause_and_log_for_debugging(fmu_dir, fixture_fmus, caplog):
+    """Issue 22 item 7: the run's one-line verdict, and (logged at DEBUG, ``msds --debug``)
+    the UnitCallError raised from fmpy's error, the FMU's log messages as its notes."""
+    from fmpy.fmi1 import FMICallException
+
+    from scenarios.cosim.handles.unit_handle import UnitCallError
+
+    faulty = {"controller": {"fmu": str(fixture_fmus["faulty_fmu"]), "role": "controller",
+                             "parameters": {"fail_at": 0.0100125, "mode": 2}}}
+    sc = scenario_from(stop_time_s=0.05, units=faulty)
+    with caplog.at_level("DEBUG", logger="scenarios.cosim.master.co_simulation"):
+        result, _ = _run(sc, "fmu", fmu_dir)
+    assert result.verdict.status == "failed" and "\n" not in result.verdict.message
+    [record] = [r for r in caplog.records if r.exc_info]
+    error = record.exc_info[1]
+    assert isinstance(error, UnitCallError) and str(error) == result.verdict.message
+    assert isinstance(error.__cause__, FMICallException)
+    assert any("FaultyController: failing on purpose" in note for note in error.__notes__)
+    assert "FaultyController: failing on purpose" in record.getMessage() + caplog.text
+
 def _fake_fmu(path, fmi_version="2.0", cosim=True):
     kind = ('<CoSimulation modelIdentifier="Fake"/>' if cosim
             else '<ModelExchange modelIdentifier="Fake"/>')
