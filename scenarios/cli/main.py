@@ -13,9 +13,8 @@
     Sensitivity functions of the control axes (linear models and stepped-sine
     co-simulation), peak |S| and ISO 14839-3 zone per axis (see
     :mod:`scenarios.cli.sensitivity_command`).
-``msds build [--force]``
-    Build the DualRotor, AMB and Controller FMUs into ``build/fmus`` (``msds run``
-    does this itself when a source or the model data changed).
+``msds build [--force] [--dest DIR] [--standalone]``
+    Build the FMUs into ``build/fmus`` (see :mod:`scenarios.cli.build_command`).
 ``msds export-ssp [SCENARIO] --out FILE.ssp [--amb-model nmcm|linear]``
     Write the scenario's whole system (its FMUs, the operation signals as an FMU, the
     connections, the parameter values the master sets, the step and stop time) as an
@@ -38,7 +37,8 @@
     The 2-D FEM of the AMB (see :mod:`scenarios.cli.fem_commands`).
 
 Bad input (a model file with an unknown key, a wrong type, a value out of range)
-ends with one line naming the file and the field, and exit code 2.
+ends with one line naming the file and the field, and exit code 2. ``msds --debug ...``
+prints an error's whole traceback chain (its cause) instead of the line.
 """
 
 from __future__ import annotations
@@ -51,12 +51,17 @@ from pathlib import Path
 
 from fmus.model_data.model import load_model
 from fmus.model_data.records import ModelFileError
+from scenarios.cli.error_output import debug_logging, report_error
 
 __all__ = ["main"]
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="msds", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--debug", action="store_true",
+                        help="on an error, print its whole traceback chain (its cause) "
+                        "instead of one line; log the traceback of a unit's error that "
+                        "ends a run")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="co-simulate a scenario")
     run.add_argument("scenario", nargs="?", type=Path,
@@ -109,13 +114,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="scenario TOML (default: scenarios/fig10_loaded.toml)")
     integ.add_argument("--stop-time-s", type=float, help="run length (s), default the scenario's")
     integ.add_argument("--json", action="store_true", help="print JSON")
-    build = sub.add_parser("build", help="build the FMUs into build/fmus")
-    build.add_argument("--force", action="store_true", help="rebuild even if up to date")
-    build.add_argument("--dest", type=Path,
-                       help="folder (default build/fmus; standalone: build/fmus-standalone)")
-    build.add_argument("--standalone", action="store_true",
-                       help="the standalone FMUs: compiled, no Python at run time, binaries "
-                       "for linux64 and win64 (needs gcc; mingw-w64 for win64)")
+    from scenarios.cli.build_command import add_parser as add_build_parser
+
+    add_build_parser(sub)
     phys = sub.add_parser("physics", help="physics-core report of a model")
     phys.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
     phys.add_argument("--out", type=Path, default=Path("out/physics"), help="output folder")
@@ -339,35 +340,6 @@ def _integrator(args: argparse.Namespace) -> int:
     return 0
 
 
-def _build_standalone(args: argparse.Namespace) -> int:
-    from fmus.standalone.build import build_standalone_fmus, built_platforms
-
-    t0 = time.perf_counter()
-    paths = build_standalone_fmus(args.dest, force=args.force)
-    platforms = built_platforms(next(iter(paths.values())).parent)
-    for name, path in paths.items():
-        print(f"{name}: {path} ({', '.join(platforms.get(name, []))}; no Python needed)")
-    print(f"({time.perf_counter() - t0:.1f} s)")
-    return 0
-
-
-def _build(args: argparse.Namespace) -> int:
-    from fmus.build import EXAMPLE_FMU, SIGNALS_FMU, build_fmus
-
-    if args.standalone:
-        return _build_standalone(args)
-    t0 = time.perf_counter()
-    paths = build_fmus(args.dest, force=args.force)
-    for name, path in paths.items():
-        print(f"{name}: {path}")
-    example = next(iter(paths.values())).with_name(EXAMPLE_FMU)
-    print(f"{example.stem}: {example} (the example vendor controller, C)")
-    signals = example.with_name(SIGNALS_FMU)
-    print(f"{signals.stem}: {signals} (the operation signals of an exported SSP, C)")
-    print(f"({time.perf_counter() - t0:.1f} s)")
-    return 0
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``msds`` console command."""
     from fmus.build import FMUBuildError
@@ -377,40 +349,42 @@ def main(argv: list[str] | None = None) -> int:
 
     args = _parser().parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # recorded in manifests
+    from scenarios.cli.build_command import build_command
     from scenarios.cli.fem_commands import fem_command
     from scenarios.cli.sensitivity_command import sensitivity_command
     from scenarios.cli.sweep_commands import paper_command, sweep_command
 
-    commands = {"run": _run, "build": _build, "physics": _physics, "modes": _modes,
+    commands = {"run": _run, "build": build_command, "physics": _physics, "modes": _modes,
                 "sweep": sweep_command, "paper": paper_command, "export-ssp": _export_ssp,
                 "masters": _masters, "integrator": _integrator,
                 "controller-server": _controller_server,
                 "fem": fem_command, "sensitivity": sensitivity_command}
-    try:
-        return commands[args.command](args)
-    except (ModelFileError, ValueError) as exc:
-        print(f"msds: error: {exc}", file=sys.stderr)
-        return 2
-    except (FMUBuildError, StandaloneBuildError) as exc:
-        print(f"msds: error: cannot build the FMUs: {exc}", file=sys.stderr)
-        return 2
-    except UnitCallError as exc:
-        print(f"msds: error: {exc}", file=sys.stderr)
-        return 1
-    except OSError as exc:  # disk full, read-only file system: one line (D01, X15)
-        if exc.errno not in WRITE_ERRNOS:
-            raise
-        where = f": {exc.filename}" if exc.filename else ""
-        print(f"msds {args.command}: error: cannot write{where}: {exc.strerror or exc}",
-              file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        if args.command in ("sweep", "paper"):
-            print("msds: interrupted; every finished point is kept in the output's points/ "
-                  "folder, run the same command again to resume", file=sys.stderr)
-        else:
-            print(f"msds {args.command}: interrupted", file=sys.stderr)
-        return 130
+    with debug_logging(args.debug):
+        try:
+            return commands[args.command](args)
+        except (ModelFileError, ValueError) as exc:
+            report_error(f"msds: error: {exc}", exc, args.debug)
+            return 2
+        except (FMUBuildError, StandaloneBuildError) as exc:
+            report_error(f"msds: error: cannot build the FMUs: {exc}", exc, args.debug)
+            return 2
+        except UnitCallError as exc:
+            report_error(f"msds: error: {exc}", exc, args.debug)
+            return 1
+        except OSError as exc:  # disk full, read-only file system: one line (D01, X15)
+            if exc.errno not in WRITE_ERRNOS:
+                raise
+            where = f": {exc.filename}" if exc.filename else ""
+            report_error(f"msds {args.command}: error: cannot write{where}: "
+                         f"{exc.strerror or exc}", exc, args.debug)
+            return 2
+        except KeyboardInterrupt:
+            if args.command in ("sweep", "paper"):
+                print("msds: interrupted; every finished point is kept in the output's "
+                      "points/ folder, run the same command again to resume", file=sys.stderr)
+            else:
+                print(f"msds {args.command}: interrupted", file=sys.stderr)
+            return 130
 
 
 if __name__ == "__main__":
