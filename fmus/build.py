@@ -39,11 +39,10 @@ from pathlib import Path
 from fmus.cache_pruning import prune_caches
 from fmus.example_fmus import build_operation_signals, build_pid_board
 from fmus.fmu_binary import FMUBinaryError, compile_shim, install_binaries, runtime_record
-from fmus.fmu_bootstrap import DIGEST_FILE
+from fmus.fmu_bootstrap import DIGEST_FILE, content_digest, shipped_files
 from fmus.gcc import CompileError
 from fmus.kernel_cache import UNITS, KernelExportError, export_unit_kernels, warm_kernel_caches
 from fmus.model_description import package_version
-from kernels.compiled_kernel import AOT_MANIFEST
 
 __all__ = ["EXAMPLE_FMU", "FMU_SCRIPTS", "SIGNALS_FMU", "FMUBuildError", "build_fmus",
            "build_script_fmus", "default_dest", "fmu_paths", "source_digest"]
@@ -217,30 +216,35 @@ def _stage(root: Path, scripts: dict[str, Path], stage: Path
     script_paths: dict[str, Path] = {}
     for name, script in scripts.items():
         project, folder = stage / name / "project", stage / name / "scripts"
-        own = hashlib.sha256()  # this FMU's packages: the key of their stable copy
         for rel in _runtime_files(root, script):
             (project / rel).parent.mkdir(parents=True, exist_ok=True)
             staged[rel.as_posix()] = Path(shutil.copy2(root / rel, project / rel))
-            data = (project / rel).read_bytes()
-            own.update(f"{rel.as_posix()}\0{len(data)}\0".encode())
-            own.update(data)
         folder.mkdir(parents=True)
         # the bootstrap module goes to the resources root (and next to the script, where
         # pythonfmu's builder imports it first), as a top-level module
         for where in (project, folder):
             shutil.copy2(root / "fmus" / _BOOTSTRAP, where / f"{_BOOTSTRAP_MODULE}.py")
-        own.update((root / "fmus" / _BOOTSTRAP).read_bytes())
         if name in UNITS:
             _export_kernels(project, name)
-            if (project / AOT_MANIFEST).is_file():
-                own.update((project / AOT_MANIFEST).read_bytes())
-        (project / DIGEST_FILE).write_text(own.hexdigest() + "\n", encoding="ascii")
+        (project / DIGEST_FILE).write_text(_packages_digest(project) + "\n", encoding="ascii")
         script_paths[name] = Path(shutil.copy2(script, folder / script.name))
         staged[f"fmus/{script.name}"] = script_paths[name]
         projects[name] = sorted(project.iterdir())
     for rel, path in _sources(root):  # the bootstrap, the shim, the tools
         staged.setdefault(rel, path)
     return projects, script_paths, _digest(sorted(staged.items()))
+
+
+def _packages_digest(project: Path) -> str:
+    """The :func:`fmus.fmu_bootstrap.content_digest` the FMU of the staged ``project``
+    will compute from its resources at every start: the staged packages and compiled
+    kernels, and pythonfmu's modules, which its builder adds (every ``*.py`` beside
+    ``pythonfmu/builder.py``) to ``resources/pythonfmu``."""
+    import pythonfmu
+
+    embedded = sorted(Path(pythonfmu.__file__).parent.glob("*.py"))
+    files = shipped_files(str(project)) + [(f"pythonfmu/{p.name}", str(p)) for p in embedded]
+    return content_digest(sorted(files))
 
 
 def _export_kernels(project: Path, name: str) -> None:

@@ -18,18 +18,21 @@ dict). It has to be in the script itself, so it is not a function here.
 
 from __future__ import annotations
 
+import hashlib
 import os
+import re
 import shutil
 import sys
 import tempfile
 import threading
 
 __all__ = ["DIGEST_FILE", "KERNEL_FILES", "SHIPPED_PACKAGES", "cache_homes", "cache_roots",
-           "forget_deleted_packages", "mark_used", "prepare_packages", "report_error_status",
-           "share_packages", "stable_packages", "take_error_status"]
+           "content_digest", "forget_deleted_packages", "mark_used", "prepare_packages",
+           "report_error_status", "share_packages", "shipped_files", "stable_packages",
+           "take_error_status"]
 
-#: File at the resources root naming the content of the FMU's packages (written by the
-#: build): the key of their stable copy.
+#: File at the resources root with the :func:`content_digest` of the FMU's packages as
+#: built (written by the build); compared with their content at every start.
 DIGEST_FILE = "msds_packages.sha256"
 #: Script module -> the stable folder its first execution chose (pythonfmu executes a
 #: script again in its old globals, whose ``__file__`` may name a deleted folder).
@@ -104,47 +107,178 @@ def mark_used(copy: str) -> None:
         pass
 
 
+def shipped_files(resources: str) -> list[tuple[str, str]]:
+    """The files a stable copy of the FMU's packages holds: (relative path with ``/``,
+    path), sorted by relative path.
+
+    Every file of the :data:`SHIPPED_PACKAGES` folders at ``resources`` (byte code and
+    ``__pycache__`` excluded) and the compiled kernels' files (:data:`KERNEL_FILES`) at
+    its root.
+    """
+    found = []
+    for package in SHIPPED_PACKAGES:
+        for folder, dirs, files in os.walk(os.path.join(resources, package)):
+            dirs[:] = [d for d in dirs if d != "__pycache__"]
+            rel = os.path.relpath(folder, resources).replace(os.sep, "/")
+            found += [(f"{rel}/{name}", os.path.join(folder, name)) for name in files
+                      if not name.endswith(".pyc")]
+    found += [(name, os.path.join(resources, name)) for name in os.listdir(resources)
+              if name.startswith(KERNEL_FILES) and os.path.isfile(os.path.join(resources, name))]
+    return sorted(found)
+
+
+def content_digest(files: list[tuple[str, str]]) -> str:
+    """SHA-256 (hex) of files given as (relative path, path): each one's relative path,
+    length and bytes, in the order given (:func:`shipped_files` sorts them).
+
+    The key of a stable copy, computed from what the FMU ships at every start (about
+    1.3 MB per FMU, a few ms): the build writes the same digest into
+    :data:`DIGEST_FILE` (``fmus.build``), which is compared with it, never trusted.
+    """
+    digest = hashlib.sha256()
+    for rel, path in files:
+        with open(path, "rb") as fh:
+            data = fh.read()
+        digest.update(f"{rel}\0{len(data)}\0".encode())
+        digest.update(data)
+    return digest.hexdigest()
+
+
+#: Content digests already warned about in this process (one warning each).
+_WARNED: set[str] = set()
+
+
+def _fmu_name(resources: str) -> str:
+    """The model name of the FMU extracted above ``resources`` (its model description's,
+    else its binary's: a host may extract only ``binaries`` and ``resources``), else the
+    extraction folder's name."""
+    top = os.path.dirname(os.path.abspath(resources))
+    try:
+        with open(os.path.join(top, "modelDescription.xml"), "rb") as fh:
+            found = re.search(rb'<fmiModelDescription[^>]*?\smodelName="([^"]*)"',
+                              fh.read(1 << 16))
+        if found:
+            return found.group(1).decode("utf-8", "replace")
+    except OSError:
+        pass
+    try:
+        for platform in sorted(os.listdir(os.path.join(top, "binaries"))):
+            for name in sorted(os.listdir(os.path.join(top, "binaries", platform))):
+                stem, ext = os.path.splitext(name)
+                if ext in (".so", ".dll", ".dylib") and not stem.startswith("lib"):
+                    return stem
+    except OSError:
+        pass
+    return os.path.basename(top)
+
+
+def _warn(resources: str, key: str, text: str) -> None:
+    """One line on standard error, once per ``key`` and process, naming the FMU."""
+    if key in _WARNED:
+        return
+    _WARNED.add(key)
+    try:
+        sys.stderr.write(f"msds: warning: FMU {_fmu_name(resources)} ({resources}): {text}\n")
+        sys.stderr.flush()
+    except (OSError, AttributeError, ValueError):  # no usable stderr in this host
+        pass
+
+
+def _holds(copy: str, files: list[tuple[str, str]]) -> bool:
+    """True if the stable copy ``copy`` has each of ``files`` with its size (a copy
+    damaged since it was made, e.g. a file truncated, is not used)."""
+    try:
+        return all(os.path.getsize(os.path.join(copy, rel)) == os.path.getsize(path)
+                   for rel, path in files)
+    except OSError:
+        return False
+
+
+def _make_copy(resources: str, files: list[tuple[str, str]], key: str, root: str) -> str:
+    """Copy ``files`` to ``root/key`` through a partial folder renamed into place, the
+    copy checked against ``key`` first. Raises OSError if it cannot."""
+    target = os.path.join(root, key)
+    partial = f"{target}.{os.getpid()}.part"
+    os.makedirs(root, exist_ok=True)
+    shutil.rmtree(partial, ignore_errors=True)
+    try:
+        os.makedirs(partial)
+        copied = []
+        for rel, path in files:
+            dest = os.path.join(partial, *rel.split("/"))
+            os.makedirs(os.path.dirname(dest), exist_ok=True)
+            shutil.copy2(path, dest)
+            copied.append((rel, dest))
+        if content_digest(copied) != key:
+            raise OSError(f"{resources} changed while it was copied")
+        with open(os.path.join(partial, DIGEST_FILE), "w", encoding="ascii") as fh:
+            fh.write(key + "\n")
+        os.replace(partial, target)
+    finally:
+        shutil.rmtree(partial, ignore_errors=True)
+    mark_used(target)
+    return target
+
+
+def _set_aside(target: str) -> None:
+    """Remove a damaged stable copy: renamed to a partial folder's name first (so that
+    a process still using it keeps its files, and pruning removes what is left)."""
+    aside = f"{target}.{os.getpid()}.part"
+    try:
+        os.replace(target, aside)
+    except OSError:
+        return  # another process did, or it is gone
+    shutil.rmtree(aside, ignore_errors=True)
+
+
 def stable_packages(resources: str) -> str:
     """A folder holding this FMU's packages that outlives the FMU's extracted copy.
 
-    The packages are copied once per content (the build's :data:`DIGEST_FILE`) to
-    ``$MSDS_FMU_CACHE``, ``$XDG_CACHE_HOME/msds-cosim/fmu-packages`` or
-    ``~/.cache/msds-cosim/fmu-packages`` (or a folder in the temporary directory), with
-    the ahead-of-time compiled kernels (:data:`KERNEL_FILES`); where those are missing,
-    the machine code numba caches next to the copy serves every later process and
-    every later extraction of the FMU, instead of compiling for seconds at each
-    instantiation. ``resources`` itself if there is no digest or no writable place.
+    The packages are copied once per content to ``$MSDS_FMU_CACHE``,
+    ``$XDG_CACHE_HOME/msds-cosim/fmu-packages`` or ``~/.cache/msds-cosim/fmu-packages``
+    (or a folder in the temporary directory), with the ahead-of-time compiled kernels
+    (:data:`KERNEL_FILES`); where those are missing, the machine code numba caches next
+    to the copy serves every later process and every later extraction of the FMU,
+    instead of compiling for seconds at each instantiation.
+
+    The copy is keyed by the :func:`content_digest` of the files the FMU ships,
+    computed here at every start, not by the digest the FMU declares
+    (:data:`DIGEST_FILE`): an FMU modified after its build (an edited module, kernel
+    manifest or compiled kernel) gets a copy of its own, with one warning, and can
+    never change the copy that the genuine FMU runs. A copy whose files no longer have
+    the shipped sizes is replaced. ``resources`` itself if the FMU declares no digest
+    (not built by ``fmus.build``) or there is no writable place.
     """
     try:
         with open(os.path.join(resources, DIGEST_FILE), encoding="ascii") as fh:
-            digest = fh.read().strip()
+            declared = fh.read().strip()
+    except (OSError, ValueError):
+        return resources
+    files = shipped_files(resources)
+    try:
+        key = content_digest(files)
     except OSError:
         return resources
-    packages = [p for p in SHIPPED_PACKAGES if os.path.isdir(os.path.join(resources, p))]
+    if key != declared:
+        _warn(resources, key, f"its files do not match the digest its build declared "
+              f"({DIGEST_FILE} {declared[:12]}, content {key[:12]}): the FMU was modified "
+              "after its build; it runs its own files from a copy of their own, the cache "
+              "of the genuine FMU is not used")
     for root in cache_roots():
-        target = os.path.join(root, digest)
+        target = os.path.join(root, key)
         if os.path.isfile(os.path.join(target, DIGEST_FILE)):
-            mark_used(target)
-            return target
-        partial = f"{target}.{os.getpid()}.part"
-        try:
-            os.makedirs(root, exist_ok=True)
-            shutil.rmtree(partial, ignore_errors=True)
-            for package in packages:
-                shutil.copytree(os.path.join(resources, package), os.path.join(partial, package),
-                                ignore=shutil.ignore_patterns("__pycache__"))
-            for name in os.listdir(resources):
-                if name.startswith(KERNEL_FILES):
-                    shutil.copy2(os.path.join(resources, name), partial)
-            shutil.copy2(os.path.join(resources, DIGEST_FILE), partial)
-            os.replace(partial, target)
-            mark_used(target)
-        except OSError:
-            shutil.rmtree(partial, ignore_errors=True)
-            if os.path.isfile(os.path.join(target, DIGEST_FILE)):  # another process won
+            if _holds(target, files):
+                mark_used(target)
                 return target
+            _warn(resources, f"damaged {target}", f"its cached package copy {target} is "
+                  "damaged (a file changed size); copying the FMU's files again")
+            _set_aside(target)
+        try:
+            return _make_copy(resources, files, key, root)
+        except OSError:
+            if os.path.isfile(os.path.join(target, DIGEST_FILE)) and _holds(target, files):
+                return target  # another process won
             continue
-        return target
     return resources
 
 

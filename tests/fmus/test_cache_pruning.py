@@ -10,7 +10,7 @@ import time
 import pytest
 
 from fmus.cache_pruning import prune_caches
-from fmus.fmu_bootstrap import DIGEST_FILE, stable_packages
+from fmus.fmu_bootstrap import DIGEST_FILE, content_digest, shipped_files, stable_packages
 from fmus.kernel_cache import compiled_store
 from kernels.compiled_kernel import AOT_MANIFEST
 
@@ -57,8 +57,10 @@ def test_an_fmu_start_stamps_its_copy_as_used(caches):
     now = time.time()
     resources = caches / "resources"
     resources.mkdir()
-    (resources / DIGEST_FILE).write_text("a" * 64 + "\n")
-    copy = _entry(caches / "fmu_cache", "a" * 64, DIGEST_FILE, 40, now)
+    key = content_digest(shipped_files(str(resources)))  # no package: the empty content
+    (resources / DIGEST_FILE).write_text(key + "\n")
+    copy = _entry(caches / "fmu_cache", key, DIGEST_FILE, 40, now)
+    (copy / "payload").unlink()
     assert stable_packages(str(resources)) == str(copy)
     assert (copy / DIGEST_FILE).stat().st_mtime > now - 60
     assert prune_caches(30.0) == []
@@ -67,10 +69,13 @@ def test_an_fmu_start_stamps_its_copy_as_used(caches):
 def test_a_new_copy_is_stamped_now_not_with_the_fmus_build_time(caches):
     resources = caches / "resources"
     (resources / "fmus").mkdir(parents=True)
-    (resources / DIGEST_FILE).write_text("b" * 64 + "\n")
-    os.utime(resources / DIGEST_FILE, (time.time() - 90 * DAY,) * 2)  # an old FMU
+    (resources / "fmus" / "__init__.py").write_text("")
+    key = content_digest(shipped_files(str(resources)))
+    (resources / DIGEST_FILE).write_text(key + "\n")
+    for path in (resources / DIGEST_FILE, resources / "fmus" / "__init__.py"):
+        os.utime(path, (time.time() - 90 * DAY,) * 2)  # an old FMU
     copy = stable_packages(str(resources))
-    assert copy == str(caches / "fmu_cache" / ("b" * 64))
+    assert copy == str(caches / "fmu_cache" / key)
     assert prune_caches(30.0) == []
 
 
