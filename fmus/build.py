@@ -36,6 +36,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from fmus.built_files import changed_files, damage_notice, file_digests
 from fmus.cache_pruning import prune_caches
 from fmus.example_fmus import build_operation_signals, build_pid_board
 from fmus.fmu_binary import FMUBinaryError, compile_shim, install_binaries, runtime_record
@@ -395,10 +396,12 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
     digest = source_digest(REPO_ROOT)
     paths = fmu_paths(dest)
     manifest = _read_manifest(dest)
-    if (not force and manifest.get("sha256") == digest
-            and all(p.is_file() for p in [*paths.values(), dest / EXAMPLE_FMU,
-                                          dest / SIGNALS_FMU])):
-        return paths
+    files = [*paths.values(), dest / EXAMPLE_FMU, dest / SIGNALS_FMU]
+    if not force and manifest.get("sha256") == digest and all(p.is_file() for p in files):
+        changed = changed_files(manifest.get("files"), files)
+        if not changed:
+            return paths
+        print(damage_notice(changed[0]), file=sys.stderr)
     if not FmuBuilder.has_binary():
         raise FMUBuildError(f"pythonfmu {pythonfmu.__version__} has no FMU binary for "
                             f"platform {get_platform()!r}; the FMUs cannot run here")
@@ -415,6 +418,7 @@ def build_fmus(dest: Path | None = None, force: bool = False) -> dict[str, Path]
         "signals": SIGNALS_FMU,
         "build_time_s": round(time.perf_counter() - started, 3),
         "pruned_cache_folders": len(pruned),
+        "files": file_digests(files),  # checked before the FMUs are reused
     }
     (dest / _MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
     return paths

@@ -35,6 +35,7 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
+from fmus.built_files import changed_files, damage_notice, file_digests
 from fmus.gcc import fmi2_headers
 from fmus.standalone.model_data import write_model_data
 from fmus.standalone.unit_plans import (
@@ -295,14 +296,19 @@ def build_standalone_fmus(dest: Path | None = None, force: bool = False,
     manifest_path = dest / _MANIFEST
     if not force and manifest_path.is_file() and all(p.is_file() for p in paths.values()):
         try:
-            if json.loads(manifest_path.read_text(encoding="utf-8")).get("digest") == digest:
-                return paths
+            manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
         except (OSError, ValueError):
-            pass
+            manifest = {}
+        if isinstance(manifest, dict) and manifest.get("digest") == digest:
+            changed = changed_files(manifest.get("files"), list(paths.values()))
+            if not changed:
+                return paths
+            print(damage_notice(changed[0]), file=sys.stderr)
     platforms = {}
     for name in UNITS:
         _, built = _build_one(name, dest, digest, dict((parameters or {}).get(name, {})))
         platforms[name] = built
-    manifest = {"digest": digest, "platforms": platforms}
+    manifest = {"digest": digest, "platforms": platforms,
+                "files": file_digests(list(paths.values()))}
     manifest_path.write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
     return paths

@@ -221,8 +221,10 @@ def _check_fmu(spec: UnitSpec, path: Path, where: str) -> Any:
             root = ElementTree.fromstring(archive.read("modelDescription.xml"))
             names = set(archive.namelist())
     except (zipfile.BadZipFile, KeyError, ElementTree.ParseError, OSError) as exc:
-        raise ModelFileError(f"{where}.fmu: {path.name} is not a readable FMU "
-                             f"(no valid modelDescription.xml: {exc})") from None
+        todo = ("build it again: msds build --force" if spec.builtin
+                else "replace it with a complete copy")
+        raise ModelFileError(f"{where}.fmu: {path} is not a readable FMU (no valid "
+                             f"modelDescription.xml: {exc}); {todo}") from None
     version = root.get("fmiVersion", "?")
     if version != "2.0":
         raise ModelFileError(f"{where}.fmu: {path.name} is FMI {version}; expected FMI 2.0")
