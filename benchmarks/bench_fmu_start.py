@@ -34,7 +34,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from fmus.build import build_fmus  # noqa: E402
-from fmus.fmu_bootstrap import DIGEST_FILE, KERNEL_FILES  # noqa: E402
+from fmus.fmu_bootstrap import DIGEST_FILE, KERNEL_FILES, SHIPPED_PACKAGES  # noqa: E402
 
 NAMES = ("DualRotor", "AMB", "Controller")
 
@@ -62,16 +62,26 @@ _START = textwrap.dedent("""
 
 
 def without_compiled_kernels(fmu: Path, dest: Path) -> Path:
-    """A copy of ``fmu`` without its compiled kernels, under a package digest of its own."""
+    """A copy of ``fmu`` without its compiled kernels, declaring the digest of its content
+    (:func:`fmus.fmu_bootstrap.content_digest`): a package copy of its own, no warning."""
     out = dest / fmu.name
     with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
-        for item in src.infolist():
-            base = item.filename.removeprefix("resources/")
-            if item.filename.startswith("resources/") and base.startswith(KERNEL_FILES):
-                continue
+        kept = [item for item in src.infolist()
+                if not item.filename.removeprefix("resources/").startswith(KERNEL_FILES)]
+        digest = hashlib.sha256()
+        for item in sorted(kept, key=lambda i: i.filename):
+            parts = item.filename.split("/")
+            if (len(parts) > 2 and parts[0] == "resources" and parts[1] in SHIPPED_PACKAGES
+                    and "__pycache__" not in parts and not item.filename.endswith(".pyc")
+                    and not item.is_dir()):
+                data = src.read(item)
+                digest.update(f"{item.filename.removeprefix('resources/')}\0{len(data)}\0"
+                              .encode())
+                digest.update(data)
+        for item in kept:
             data = src.read(item)
             if item.filename == f"resources/{DIGEST_FILE}":
-                data = (hashlib.sha256(data + b"numba cache").hexdigest() + "\n").encode()
+                data = (digest.hexdigest() + "\n").encode()
             dst.writestr(item, data)
     return out
 
