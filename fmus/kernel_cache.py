@@ -7,7 +7,9 @@ Two steps, both in fresh processes that see only the FMU's packages:
    compiles the kernels it called ahead of time (``numba.pycc``) into an extension
    module the FMU ships (:mod:`kernels.compiled_kernel`). An FMU then starts without
    importing numba, on any machine with the same Python. The result is kept between
-   builds, keyed by every file it is made from (:func:`_export_key`).
+   builds, keyed by every file it is made from (:func:`_export_key`), and reused only
+   if its files still have the SHA-256 recorded when it was kept
+   (:func:`kept_entry_intact`).
 2. :func:`warm_kernel_caches`, on the built FMUs: runs each in every variant through
    fmpy, as a host does. With the compiled kernels this only checks that they load;
    without them (no C compiler at build time, FMUs of one's own scripts) numba compiles
@@ -30,8 +32,9 @@ from pathlib import Path
 
 from fmus.fmu_bootstrap import cache_homes
 
-__all__ = ["UNITS", "VARIANTS", "KernelExportError", "compiled_store", "export_unit_kernels",
-           "warm_kernel_caches"]
+__all__ = ["ENTRY_LISTING", "UNITS", "VARIANTS", "KernelExportError", "compiled_store",
+           "export_unit_kernels", "kept_entry_intact", "warm_kernel_caches",
+           "write_entry_listing"]
 
 #: Start values per FMU run by the warm-up (every combination that compiles other kernels).
 VARIANTS: dict[str, tuple[dict[str, object], ...]] = {
@@ -95,6 +98,43 @@ def _export_key(packages: Path, name: str, script: Path) -> str:
     return key.hexdigest()
 
 
+#: File of a compiled-kernel store entry: the SHA-256 of each of its other files (JSON).
+ENTRY_LISTING = "entry.sha256.json"
+
+
+def _file_sha256(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def write_entry_listing(entry: Path) -> None:
+    """Record in ``entry`` (a store folder) the SHA-256 of each of its files."""
+    import json
+
+    listing = {p.name: _file_sha256(p) for p in sorted(entry.iterdir())
+               if p.is_file() and p.name != ENTRY_LISTING}
+    (entry / ENTRY_LISTING).write_text(json.dumps(listing, indent=1) + "\n", encoding="utf-8")
+
+
+def kept_entry_intact(entry: Path) -> bool:
+    """True if the store folder ``entry`` holds a manifest and exactly the files its
+    listing names, each with its SHA-256: an entry damaged or edited since it was kept
+    is not copied into an FMU."""
+    import json
+
+    from kernels.compiled_kernel import AOT_MANIFEST
+
+    try:
+        listing = json.loads((entry / ENTRY_LISTING).read_text(encoding="utf-8"))
+        files = {p.name: p for p in entry.iterdir() if p.name != ENTRY_LISTING}
+        return (isinstance(listing, dict) and AOT_MANIFEST in files
+                and set(files) == set(listing)
+                and all(_file_sha256(files[n]) == listing[n] for n in files))
+    except (OSError, ValueError):
+        return False
+
+
 def compiled_store() -> Path:
     """Where compiled kernels are kept between builds, by :func:`_export_key`."""
     return Path(cache_homes()[0]) / "compiled-kernels"
@@ -128,7 +168,8 @@ def export_unit_kernels(packages: Path, name: str, timeout_s: float = 600.0) -> 
     :mod:`fmus.kernel_export` in a fresh, isolated process (numba's cache in a
     temporary folder, no byte code written), unless the same files were compiled
     before by the same numba and Python (:func:`_export_key`): then the kept result is
-    copied (``$XDG_CACHE_HOME/msds-cosim/compiled-kernels``). Returns the qualified
+    copied (``$XDG_CACHE_HOME/msds-cosim/compiled-kernels``), if its files are intact
+    (:func:`kept_entry_intact`; else compiled again). Returns the qualified
     names of the kernels compiled. Raises :class:`KernelExportError` with the
     process's last output.
     """
@@ -139,12 +180,18 @@ def export_unit_kernels(packages: Path, name: str, timeout_s: float = 600.0) -> 
     packages = Path(packages)
     script = Path(__file__).with_name("kernel_export.py")
     kept = compiled_store() / _export_key(packages, name, script)
-    if (kept / AOT_MANIFEST).is_file():
+    if kept_entry_intact(kept):
         with contextlib.suppress(OSError):
             os.utime(kept / AOT_MANIFEST)  # its last use (fmus.cache_pruning)
         for path in kept.iterdir():
-            shutil.copy2(path, packages / path.name)
+            if path.name != ENTRY_LISTING:
+                shutil.copy2(path, packages / path.name)
     else:
+        if kept.exists():  # damaged or incomplete: set aside, compiled again
+            aside = kept.with_name(f"{kept.name}.{os.getpid()}.part")
+            with contextlib.suppress(OSError):
+                os.replace(kept, aside)
+            shutil.rmtree(aside, ignore_errors=True)
         _compile(packages, name, script, timeout_s)
         partial = kept.with_name(f"{kept.name}.{os.getpid()}.part")
         try:  # keep it for the next build; a store that cannot be written is no error
@@ -152,6 +199,7 @@ def export_unit_kernels(packages: Path, name: str, timeout_s: float = 600.0) -> 
             for path in packages.iterdir():
                 if path.is_file() and path.name.startswith(AOT_MODULE):
                     shutil.copy2(path, partial / path.name)
+            write_entry_listing(partial)
             os.replace(partial, kept)
         except OSError:
             shutil.rmtree(partial, ignore_errors=True)

@@ -41,6 +41,7 @@ def test_kept_kernels_are_copied_instead_of_compiled(tmp_path, monkeypatch):
     kept.mkdir(parents=True)
     (kept / AOT_MANIFEST).write_text(json.dumps({"kernels": {"b.k": "b__k", "a.k": "a__k"}}))
     (kept / "msds_kernels.so").write_bytes(b"compiled")
+    kernel_cache.write_entry_listing(kept)
 
     def no_compile(*args):
         raise AssertionError("compiled although kept")
@@ -48,6 +49,41 @@ def test_kept_kernels_are_copied_instead_of_compiled(tmp_path, monkeypatch):
     monkeypatch.setattr(kernel_cache, "_compile", no_compile)
     assert kernel_cache.export_unit_kernels(root, "AMB") == ["a.k", "b.k"]
     assert (root / "msds_kernels.so").read_bytes() == b"compiled"
+    assert not (root / kernel_cache.ENTRY_LISTING).exists()
+
+
+@pytest.mark.parametrize("damage", ["truncated", "edited", "extra file", "no listing"])
+def test_a_damaged_kept_entry_is_compiled_again_and_replaced(tmp_path, monkeypatch, damage):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    root = _packages(tmp_path)
+    script = kernel_cache.Path(kernel_cache.__file__).with_name("kernel_export.py")
+    kept = kernel_cache.compiled_store() / kernel_cache._export_key(root, "AMB", script)
+    kept.mkdir(parents=True)
+    (kept / AOT_MANIFEST).write_text(json.dumps({"kernels": {"old.k": "old__k"}}))
+    (kept / "msds_kernels.so").write_bytes(b"compiled long ago")
+    kernel_cache.write_entry_listing(kept)
+    assert kernel_cache.kept_entry_intact(kept)
+    if damage == "truncated":
+        (kept / "msds_kernels.so").write_bytes(b"comp")
+    elif damage == "edited":
+        (kept / AOT_MANIFEST).write_text(json.dumps({"kernels": {"evil.k": "evil__k"}}))
+    elif damage == "extra file":
+        (kept / "msds_kernels.py").write_text("print('hello')\n")
+    else:
+        (kept / kernel_cache.ENTRY_LISTING).unlink()
+    assert not kernel_cache.kept_entry_intact(kept)
+
+    def compiles(packages, name, script, timeout_s):
+        (packages / AOT_MANIFEST).write_text(json.dumps({"kernels": {"new.k": "new__k"}}))
+        (packages / "msds_kernels.so").write_bytes(b"compiled now")
+
+    monkeypatch.setattr(kernel_cache, "_compile", compiles)
+    assert kernel_cache.export_unit_kernels(root, "AMB") == ["new.k"]
+    assert (root / "msds_kernels.so").read_bytes() == b"compiled now"
+    assert not (root / "msds_kernels.py").exists()
+    assert kernel_cache.kept_entry_intact(kept)  # replaced by the new compilation
+    assert (kept / "msds_kernels.so").read_bytes() == b"compiled now"
+    assert sorted(p.name for p in kept.parent.iterdir()) == [kept.name]
 
 
 def test_a_failed_compilation_warns_and_the_build_goes_on(tmp_path, monkeypatch):
