@@ -132,8 +132,9 @@ def content_digest(files: list[tuple[str, str]]) -> str:
     length and bytes, in the order given (:func:`shipped_files` sorts them).
 
     The key of a stable copy, computed from what the FMU ships at every start (about
-    1.3 MB per FMU, a few ms): the build writes the same digest into
-    :data:`DIGEST_FILE` (``fmus.build``), which is compared with it, never trusted.
+    1 MB per FMU, 1-2 ms, ``benchmarks/bench_cache_verify.py``): the build writes the
+    same digest into :data:`DIGEST_FILE` (``fmus.build``), which is compared with it,
+    never trusted.
     """
     digest = hashlib.sha256()
     for rel, path in files:
@@ -262,8 +263,8 @@ def stable_packages(resources: str) -> str:
     if key != declared:
         _warn(resources, key, f"its files do not match the digest its build declared "
               f"({DIGEST_FILE} {declared[:12]}, content {key[:12]}): the FMU was modified "
-              "after its build; it runs its own files from a copy of their own, the cache "
-              "of the genuine FMU is not used")
+              "after its build (or built by an older msds); it runs its own files from a "
+              "copy of their own, the cache of the genuine FMU is not used")
     for root in cache_roots():
         target = os.path.join(root, key)
         if os.path.isfile(os.path.join(target, DIGEST_FILE)):
