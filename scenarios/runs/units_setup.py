@@ -223,7 +223,7 @@ def _check_fmu(spec: UnitSpec, path: Path, where: str) -> Any:
     except (zipfile.BadZipFile, KeyError, ElementTree.ParseError, OSError) as exc:
         todo = ("build it again: msds build --force" if spec.builtin
                 else "replace it with a complete copy")
-        raise ModelFileError(f"{where}.fmu: {path} is not a readable FMU (no valid "
+        raise ModelFileError(f"{where}.fmu: {path.name} is not a readable FMU (no valid "
                              f"modelDescription.xml: {exc}); {todo}") from None
     version = root.get("fmiVersion", "?")
     if version != "2.0":

@@ -129,6 +129,8 @@ def test_a_bad_fmu_is_one_line_exit_2_and_nothing_written(tmp_path, capsys, case
     assert "\n" not in err
     assert err.startswith(f"msds: error: case.toml: units.controller.fmu: {fmu.name} ")
     assert message in err
+    if "readable" in message:  # what to do (issue 22 L03)
+        assert err.endswith("; replace it with a complete copy")
     assert not out.exists()
 
 
