@@ -26,7 +26,8 @@ import sys
 import tempfile
 import threading
 
-__all__ = ["DIGEST_FILE", "KERNEL_FILES", "SHIPPED_PACKAGES", "cache_homes", "cache_roots",
+__all__ = ["DIGEST_FILE", "KERNEL_FILES", "SHIPPED_PACKAGES", "PackageConflictError",
+           "cache_homes", "cache_roots", "check_loaded_modules",
            "content_digest", "forget_deleted_packages", "mark_used", "prepare_packages",
            "report_error_status", "share_packages", "shipped_files", "stable_packages",
            "take_error_status"]
@@ -34,9 +35,10 @@ __all__ = ["DIGEST_FILE", "KERNEL_FILES", "SHIPPED_PACKAGES", "cache_homes", "ca
 #: File at the resources root with the :func:`content_digest` of the FMU's packages as
 #: built (written by the build); compared with their content at every start.
 DIGEST_FILE = "msds_packages.sha256"
-#: Script module -> the stable folder its first execution chose (pythonfmu executes a
-#: script again in its old globals, whose ``__file__`` may name a deleted folder).
-_STABLE: dict[str, str] = {}
+#: (script module, resources folder) -> the stable folder its first execution chose
+#: (pythonfmu executes a script again in its old globals, whose ``__file__`` may name a
+#: deleted folder); another FMU of the same script has other resources, its own entry.
+_STABLE: dict[tuple[str, str], str] = {}
 
 #: Top-level packages the FMUs ship in their ``resources`` folder (each FMU a part).
 SHIPPED_PACKAGES = ("pythonfmu", "fmus", "kernels", "rotor_fe", "amb_nmcm",
@@ -74,13 +76,69 @@ def prepare_packages(resources: str, script: str = "") -> None:
     calling FMU script (its module name) so that a later execution of it reuses the
     folder the first one chose.
     """
-    folder = _STABLE.get(script) or stable_packages(resources)
+    folder = _STABLE.get((script, resources)) or stable_packages(resources)
     if script:
-        _STABLE[script] = folder
+        _STABLE[(script, resources)] = folder
     if folder not in sys.path:
         sys.path.insert(0, folder)
     forget_deleted_packages()
+    check_loaded_modules(folder, resources)
     share_packages(folder)
+
+
+class PackageConflictError(ImportError):
+    """A module another FMU loaded into this process differs from this FMU's own."""
+
+
+#: (loaded file, this FMU's file) pairs already found equal in this process.
+_SAME: set[tuple[str, str]] = set()
+
+
+def _relative_file(name: str, path: str) -> str:
+    """The path of module ``name``'s file ``path`` relative to its top package's parent."""
+    parts = os.path.normpath(path).split(os.sep)
+    depth = name.count(".") + (2 if parts[-1].startswith("__init__.") else 1)
+    return "/".join(parts[-depth:])
+
+
+def check_loaded_modules(folder: str, resources: str) -> None:
+    """Refuse to share modules of another content with FMUs already loaded in this process.
+
+    ``sys.modules`` is one per process: the first FMU to import a shipped module
+    provides it to every later one. A later FMU whose own copy (``folder``) of a module
+    already loaded holds other bytes (a modified FMU, or one of another msds version)
+    would run the loaded code instead of its own, or make the loaded FMUs run its code
+    if the modules were replaced. Neither happens: this FMU is refused.
+
+    Raises
+    ------
+    PackageConflictError
+        One line naming the FMU, the module file and where the loaded one came from;
+        pythonfmu reports it and ``fmi2Instantiate`` returns NULL.
+    """
+    for name, module in list(sys.modules.items()):
+        top = name.split(".")[0]
+        loaded = getattr(module, "__file__", None)
+        if top not in SHIPPED_PACKAGES or not isinstance(loaded, str) \
+                or not os.path.isfile(loaded):
+            continue
+        rel = _relative_file(name, loaded)
+        root = loaded[: -len(rel) - 1] if loaded.replace(os.sep, "/").endswith(rel) else ""
+        if not os.path.isfile(os.path.join(root, DIGEST_FILE)):
+            continue  # not an FMU's packages (a source tree, as a build imports the script)
+        ours = os.path.join(folder, *rel.split("/"))
+        key = (os.path.realpath(loaded), os.path.realpath(ours))
+        if key[0] == key[1] or key in _SAME or not os.path.isfile(ours):
+            continue
+        with open(loaded, "rb") as a, open(ours, "rb") as b:
+            same = a.read() == b.read()
+        if not same:
+            raise PackageConflictError(
+                f"msds: FMU {_fmu_name(resources)} ({resources}): its {rel} differs from "
+                f"the one another FMU loaded into this process ({loaded}); FMUs of other "
+                "content (a modified FMU, another msds version) cannot share one Python "
+                "process: run it in a process of its own")
+        _SAME.add(key)
 
 
 def cache_homes() -> list[str]:
@@ -291,7 +349,7 @@ def share_packages(resources: str) -> None:
     from another FMU's ``resources`` would not find this FMU's submodules. This FMU's
     folder of every such package is appended to the package's ``__path__``.
     """
-    for name, module in list(sys.modules.items()):
+    for name, module in list(sys.modules.items()):  # one C call: another thread may import
         paths = getattr(module, "__path__", None)
         if name.split(".")[0] not in SHIPPED_PACKAGES or not isinstance(paths, list):
             continue
@@ -312,13 +370,13 @@ def forget_deleted_packages() -> None:
     folders are removed from the package paths.
     """
     for name in SHIPPED_PACKAGES:
-        tree = [k for k in sys.modules if k == name or k.startswith(f"{name}.")]
-        files = [getattr(sys.modules[k], "__file__", None) for k in tree]
+        tree = [k for k in list(sys.modules) if k == name or k.startswith(f"{name}.")]
+        files = [getattr(sys.modules.get(k), "__file__", None) for k in tree]
         if any(f is not None and not os.path.isfile(f) for f in files):
             for key in tree:
-                del sys.modules[key]
+                sys.modules.pop(key, None)
             continue
         for key in tree:
-            paths = getattr(sys.modules[key], "__path__", None)
+            paths = getattr(sys.modules.get(key), "__path__", None)
             if isinstance(paths, list):
                 paths[:] = [p for p in paths if os.path.isdir(p)]

@@ -59,6 +59,8 @@ static const struct symbol PY_SYMBOLS[] = {
     {"PyErr_Fetch", (void **)&py.Fetch},
     {"PyErr_Clear", (void **)&py.Clear},
     {"Py_DecRef", (void **)&py.DecRef},
+    {"PyDict_GetItemString", (void **)&py.DictGetItemString},
+    {"PyDict_DelItemString", (void **)&py.DictDelItemString},
 };
 #define N_PY_SYMBOLS (sizeof PY_SYMBOLS / sizeof PY_SYMBOLS[0])
 
@@ -338,6 +340,30 @@ static int prepare_path(const struct runtime *rt, const char *resources, char *w
     return ok;
 }
 
+/* The slave module of the same name another FMU imported into this process (its file not
+ * in this FMU's resources folder) is dropped from sys.modules, so that this FMU's own
+ * script runs, and with it its package check (fmus/fmu_bootstrap.py,
+ * check_loaded_modules): an FMU never runs another FMU's script. With the GIL held. */
+static void forget_foreign_slave(const char *module, const char *resources) {
+    PyObject *modules = py.SysGetObject("modules"); /* borrowed */
+    PyObject *loaded = modules ? py.DictGetItemString(modules, module) : NULL; /* borrowed */
+    if (loaded == NULL) return;
+    PyObject *file = py.GetAttrString(loaded, "__file__");
+    const char *text = file ? py.AsUTF8(file) : NULL;
+    char folder[PATH_LEN] = "", own[PATH_LEN], real_folder[PATH_LEN];
+    int same = 0;
+    if (text != NULL && strlen(text) < sizeof folder) {
+        strcpy(folder, text);
+        char *slash = strrchr(folder, '/');
+        if (slash != NULL) *slash = '\0';
+        same = realpath(folder, real_folder) != NULL && realpath(resources, own) != NULL &&
+               strcmp(real_folder, own) == 0;
+    }
+    if (file) py.DecRef(file);
+    py.Clear(); /* a module without __file__: no error left behind */
+    if (!same && py.DictDelItemString(modules, module) != 0) py.Clear();
+}
+
 /* Import the FMU's slave module (named in resources/slavemodule.txt). With the GIL held. */
 static int import_slave(const char *resources, char *why, size_t size) {
     char path[PATH_LEN], module[256] = "";
@@ -350,6 +376,7 @@ static int import_slave(const char *resources, char *why, size_t size) {
     }
     fclose(file);
     module[strcspn(module, "\r\n ")] = '\0';
+    forget_foreign_slave(module, resources);
     PyObject *imported = py.ImportModule(module);
     if (imported == NULL) {
         exception_text(why, size);

@@ -58,6 +58,8 @@ struct python_api {
     void (*Fetch)(PyObject **, PyObject **, PyObject **);
     void (*Clear)(void);
     void (*DecRef)(PyObject *);
+    PyObject *(*DictGetItemString)(PyObject *, const char *);
+    int (*DictDelItemString)(PyObject *, const char *);
 };
 
 /* Filled by python_start; read only after it succeeded. */

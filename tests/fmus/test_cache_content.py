@@ -174,3 +174,48 @@ def test_an_edited_kernel_source_runs_compiled_by_numba_in_its_own_copy(built_fm
     _assert_warned_once(stderr)
     assert_allclose(_currents(result), 2.0 * _currents(baseline), rtol=1e-12, atol=0.0)
     _assert_genuine(*_run(genuine, cache, tmp_path), baseline, tmp_path)
+
+
+_IN_ONE_PROCESS = """
+import json, sys
+from fmpy import simulate_fmu
+found = []
+for fmu in sys.argv[1:]:
+    try:
+        r = simulate_fmu(fmu, stop_time=5e-4, output_interval=1e-4,
+                         start_values={"x_amb1": 1e-5, "y_amb2": -2e-5})
+        found.append({"out": {n: r[n].tolist() for n in r.dtype.names if n != "time"}})
+    except Exception as exc:
+        found.append({"error": str(exc)})
+print(json.dumps(found))
+"""
+
+
+@pytest.mark.parametrize("genuine_first", [False, True], ids=["modified first", "genuine first"])
+def test_fmus_of_other_content_never_share_one_python_process(built_fmus, baseline, tmp_path,
+                                                              genuine_first):
+    """T06 in one process (fmpy loads both FMUs into one Python): the FMU loaded second
+    would run the modules the first loaded; it is refused instead, and the FMU loaded
+    first runs its own code (the genuine one bit for bit the baseline)."""
+    genuine = built_fmus["Controller"]
+    modified = _edited(genuine, tmp_path / "Controller.fmu", "fmus/controller_unit.py",
+                       lambda src: src + _MARKER_EDIT)
+    order = [genuine, modified] if genuine_first else [modified, genuine]
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["MSDS_FMU_CACHE"] = str(tmp_path / "cache")
+    env["MSDS_TEST_MARKER"] = str(tmp_path / "marker.txt")
+    done = subprocess.run([sys.executable, "-c", _IN_ONE_PROCESS, *map(str, order)],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300,
+                          check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    first, second = json.loads(done.stdout.strip().splitlines()[-1])
+    if genuine_first:
+        assert first["out"] == baseline["out"]
+    else:
+        assert_allclose(_currents(first)[:, 1:], 2.0 * _currents(baseline)[:, 1:],
+                        rtol=1e-15, atol=0.0)
+    assert "out" not in second  # refused, not run with the other FMU's code
+    conflict = [ln for ln in done.stderr.splitlines() if "cannot share one Python" in ln]
+    assert len(conflict) >= 1
+    assert re.search(r"msds: FMU Controller \(.*\): its fmus/controller_unit\.py differs from "
+                     r"the one another FMU loaded into this process", conflict[0])
