@@ -4,9 +4,11 @@
     Co-simulate a scenario (default: paper Fig. 10, both AMB models) and write the
     time series, ``summary.json`` and figures to DIR (default ``out/<scenario>``);
     ``--realtime`` paces the steps to the wall clock and reports the latencies.
-``msds controller-server --port P [--host H] [--scenario SCENARIO]``
+``msds controller-server --port P [--host H] [--scenario SCENARIO] [--key-file K | --insecure]``
     The built-in PID (the scenario's values) behind the UDP link of a scenario's
-    ``[units.controller] udp = "H:P"``, until Ctrl-C or SIGTERM.
+    ``[units.controller] udp = "H:P"``, until Ctrl-C or SIGTERM; the datagrams are
+    authenticated with the key in K (or ``MSDS_UDP_KEY``). ``msds controller-key K``
+    writes a new key file (mode 0600).
 ``msds sweep SCENARIO --param NAME --values ...`` and ``msds paper [FIG ...]``
     Parameter sweeps and the paper's studies (see :mod:`scenarios.cli.sweep_commands`).
 ``msds sensitivity [SCENARIO] [--axes A ...] [--frequencies F ...] [--amb-model M]``
@@ -85,6 +87,18 @@ def _parser() -> argparse.ArgumentParser:
     server.add_argument("--scenario", type=Path,
                         help="scenario whose PID values to use (default: "
                              "scenarios/fig10_loaded.toml)")
+    keyed = server.add_mutually_exclusive_group()
+    keyed.add_argument("--key-file", type=Path,
+                       help="the link's shared key (a file of mode 0600; default: the "
+                            "environment variable MSDS_UDP_KEY)")
+    keyed.add_argument("--insecure", action="store_true",
+                       help="no key: accept datagrams without a MAC (development only)")
+    server.add_argument("--idle-s", type=float, default=10.0,
+                        help="a session silent this long has ended (s, default 10, at "
+                             "most 600)")
+    key = sub.add_parser("controller-key",
+                         help="write a new key file for the UDP controller link")
+    key.add_argument("path", type=Path, help="the file to create (mode 0600)")
     from scenarios.cli.fem_commands import add_parsers as add_fem_parsers
     from scenarios.cli.sweep_commands import add_parsers
 
@@ -258,7 +272,33 @@ def _print_realtime_and_links(summary: dict) -> None:
         times = " / ".join("-" if rtt[q] is None else f"{rtt[q]:.0f}" for q in rtt)
         print(f"        {name} over udp://{link['address']}: sent {link['sent']}, received "
               f"{link['received']}, timeouts {link['timeouts']}, stale {link['stale']}, "
-              f"malformed {link['malformed']}; round trip median/p99/max {times} us")
+              f"malformed {link['malformed']}, wrong MAC {link['bad_mac']}; round trip "
+              f"median/p99/max {times} us")
+
+
+def _controller_key(args: argparse.Namespace) -> int:
+    from scenarios.cosim.udp.link_key import KEY_ENV, NEW_KEY_BYTES, write_key_file
+
+    write_key_file(args.path)
+    print(f"wrote {args.path}: a key of {NEW_KEY_BYTES} random bytes (hex), mode 0600; give "
+          f"it to both ends (--key-file, udp_key_file, or {KEY_ENV}=\"$(cat {args.path})\")")
+    return 0
+
+
+def _exposure_warning(host: str, keyed: bool) -> str | None:
+    """The warning for a server bound beyond this machine, or None on loopback."""
+    import ipaddress
+
+    try:
+        if ipaddress.ip_address(host).is_loopback:
+            return None
+    except ValueError:
+        pass
+    who = ("anyone who can reach it and holds the key can drive the plant's currents; "
+           "the datagrams are not encrypted" if keyed else
+           "WITHOUT a key (--insecure): anyone who can reach it can drive the plant's "
+           "currents and take over the link")
+    return (f"msds controller-server: warning: listening on {host}, not loopback: {who}")
 
 
 def _controller_server(args: argparse.Namespace) -> int:
@@ -269,12 +309,18 @@ def _controller_server(args: argparse.Namespace) -> int:
         ControllerServer,
         ServerSettings,
     )
+    from scenarios.cosim.udp.link_key import resolve_key
     from scenarios.runs.scenario_file import load_scenario
     from scenarios.runs.units_setup import server_parameters
 
+    key = resolve_key(args.key_file, args.insecure, "--insecure")
     scenario = load_scenario(args.scenario)
     values = server_parameters(scenario)
-    responder = ControllerResponder(values)
+
+    def log(line: str) -> None:
+        print(f"msds controller-server: {line}", file=sys.stderr, flush=True)
+
+    responder = ControllerResponder(values, key, args.idle_s, log)
     try:
         server = ControllerServer(responder, ServerSettings(args.host, args.port))
     except OSError as exc:
@@ -284,10 +330,16 @@ def _controller_server(args: argparse.Namespace) -> int:
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         host, port = server.address
+        warning = _exposure_warning(host, key is not None)
+        if warning:
+            print(warning, file=sys.stderr, flush=True)
+        if key is None:
+            log("warning: --insecure: datagrams are not authenticated")
         print(f"msds controller-server: listening on udp://{host}:{port} with the PID of "
               f"{scenario.info.name} (kp {values['kp']:g}, ki {values['ki']:g} 1/s, kd "
-              f"{values['kd']:g} s, T_s {values['sample_time']:g} s); Ctrl-C stops it",
-              flush=True)
+              f"{values['kd']:g} s, T_s {values['sample_time']:g} s), "
+              f"{'authenticated' if key is not None else 'NOT authenticated'}; Ctrl-C "
+              "stops it", flush=True)
         server.serve()
     finally:
         server.close()
@@ -357,7 +409,7 @@ def main(argv: list[str] | None = None) -> int:
     commands = {"run": _run, "build": build_command, "physics": _physics, "modes": _modes,
                 "sweep": sweep_command, "paper": paper_command, "export-ssp": _export_ssp,
                 "masters": _masters, "integrator": _integrator,
-                "controller-server": _controller_server,
+                "controller-server": _controller_server, "controller-key": _controller_key,
                 "fem": fem_command, "sensitivity": sensitivity_command}
     with debug_logging(args.debug):
         try:

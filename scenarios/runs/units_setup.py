@@ -38,6 +38,7 @@ from scenarios.cosim.master.operation_signals import (
 )
 from scenarios.cosim.system.description import SystemDescription, UnitSpec
 from scenarios.cosim.udp.controller_handle import UDPControllerHandle
+from scenarios.cosim.udp.link_key import LinkKeyError
 from scenarios.runs.scenario_file import INJECTION_AXES, InjectionSettings, Scenario
 
 __all__ = ["OperationSignalSettings", "build_needed_fmus", "check_fmu_files",
@@ -269,18 +270,23 @@ def check_fmu_files(system: SystemDescription, scenario: Scenario) -> None:
 
 
 def _udp_handle(spec: UnitSpec, where: str, capacity: int) -> UDPControllerHandle:
-    """The handle of a unit over UDP; a bad address is one line naming ``<where>.udp``."""
+    """The handle of a unit over UDP; a bad address is one line naming ``<where>.udp``, no
+    usable key one naming ``<where>.udp_key_file`` (or the environment variable)."""
     assert spec.udp is not None
     try:
         return UDPControllerHandle(spec.name, spec.udp, capacity)
+    except LinkKeyError as exc:
+        field = ".udp_key_file" if spec.udp.key_file is not None else ""
+        raise ModelFileError(f"{where}{field}: {exc}") from None
     except OSError as exc:
         raise ModelFileError(f"{where}.udp: cannot resolve or connect to {spec.udp.address!r}: "
                              f"{exc.strerror or exc}") from None
 
 
 def check_udp_addresses(system: SystemDescription, scenario: Scenario) -> None:
-    """Open and close the socket of every unit over UDP before anything runs or is
-    written: :class:`ModelFileError` naming ``units.<name>.udp`` if it cannot be."""
+    """Open and close the socket of every unit over UDP, its key read, before anything
+    runs or is written: :class:`ModelFileError` naming ``units.<name>.udp`` (or the key's
+    file or variable) if it cannot be."""
     scenario_name = Path(scenario.source).name
     for name, spec in system.units.items():
         if spec.udp is not None:

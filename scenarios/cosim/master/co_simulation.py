@@ -244,8 +244,13 @@ class CoSimulation:
 
     def request_stop(self) -> None:
         """Ask a running :meth:`run` to stop after the present step (verdict
-        ``interrupted``); safe to call from a signal handler."""
+        ``interrupted``); safe to call from a signal handler. A unit that waits (the UDP
+        link) and offers ``interrupt()`` is told to stop waiting."""
         self._stop_requested = True
+        for handle in self.handles.values():
+            interrupt = getattr(handle, "interrupt", None)
+            if interrupt is not None:
+                interrupt()
 
     def run(self, progress: Callable[[int], None] | None = None,
             observer: StepObserver | None = None) -> MasterResult:

@@ -6,7 +6,8 @@ A TOML file (the shipped one is ``scenarios/systems/conventional_msds.toml``)::
                          role = "rotor" | "amb" | "controller" | "none"
                          or, for an external controller over UDP (no fmu, no role):
                          udp = "<host>:<port>", udp_timeout_s, udp_on_timeout,
-                         udp_max_timeouts, udp_init_timeout_s
+                         udp_max_timeouts, udp_init_timeout_s, udp_key_file
+                         (relative to the file) or udp_insecure = true
     [[connections]]      from = "<unit>.<variable>", to = ["<unit>.<variable>", ...]
                          optional = true: left out where an FMU lacks the variable
     [recording]          exclude = ["<unit>.<variable pattern>", ...] (fnmatch)
@@ -27,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from fmus.model_data.records import ModelFileError, read_toml
-from scenarios.cosim.udp.controller_handle import UDPControllerSettings, parse_address
+from scenarios.cosim.udp.link_settings import UDPControllerSettings, parse_address
 
 __all__ = [
     "BUILTIN_FMUS",
@@ -200,11 +201,16 @@ def _endpoint(text: Any, where: str, units: dict[str, UnitSpec]) -> tuple[str, s
 
 #: The keys of a unit over UDP, with the setting each one fills.
 _UDP_KEYS = {"udp": "", "udp_timeout_s": "timeout_s", "udp_on_timeout": "on_timeout",
-             "udp_max_timeouts": "max_timeouts", "udp_init_timeout_s": "init_timeout_s"}
+             "udp_max_timeouts": "max_timeouts", "udp_init_timeout_s": "init_timeout_s",
+             "udp_key_file": "key_file", "udp_insecure": "insecure"}
+#: The type and its description of the keys that are not numbers.
+_UDP_TYPES = {"on_timeout": (str, "\"hold\" or \"zero\""), "key_file": (str, "a file path"),
+              "insecure": (bool, "true or false")}
 
 
-def _udp_spec(name: str, table: dict[str, Any], where: str) -> UnitSpec:
-    """A unit over UDP from its table (one-line errors naming the field)."""
+def _udp_spec(name: str, table: dict[str, Any], where: str, base_dir: Path) -> UnitSpec:
+    """A unit over UDP from its table (one-line errors naming the field); a relative
+    ``udp_key_file`` is resolved from ``base_dir``."""
     for key in table:
         if key not in _UDP_KEYS:
             raise ModelFileError(
@@ -219,10 +225,11 @@ def _udp_spec(name: str, table: dict[str, Any], where: str) -> UnitSpec:
         raise ModelFileError(f"{where}.udp: {exc}") from None
     values = {_UDP_KEYS[k]: v for k, v in table.items() if k != "udp"}
     for key, value in values.items():
-        text_wanted = key == "on_timeout"
-        if isinstance(value, bool) or text_wanted != isinstance(value, str):
-            wanted = "\"hold\" or \"zero\"" if text_wanted else "a number"
+        kind, wanted = _UDP_TYPES.get(key, ((int, float), "a number"))
+        if not isinstance(value, kind) or (isinstance(value, bool) and kind is not bool):
             raise ModelFileError(f"{where}.udp_{key}: expected {wanted}, got {value!r}")
+    if "key_file" in values:
+        values["key_file"] = (base_dir / values["key_file"]).resolve()
     try:
         settings = UDPControllerSettings(host, port, **values)
     except ValueError as exc:
@@ -238,7 +245,7 @@ def unit_spec(name: str, table: dict[str, Any], where: str, base_dir: Path) -> U
     if "udp" in table:
         if "fmu" in table:
             raise ModelFileError(f"{where}.fmu: give either fmu or udp, not both")
-        return _udp_spec(name, table, where)
+        return _udp_spec(name, table, where, base_dir)
     allowed = ("fmu", "role", "variables", "parameters")
     for key in table:
         if key not in allowed:

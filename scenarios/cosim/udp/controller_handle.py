@@ -6,10 +6,11 @@ inputs ``x_amb1`` ... ``y_amb3`` (m), outputs ``i_x_amb1`` ... ``i_y_amb3`` (A);
 offers none of the interface-law outputs, whose connections are optional. Behind
 it, a controller anywhere on the network speaks :mod:`scenarios.cosim.udp.link`:
 
-* ``exit_initialization``: an ``init`` datagram with the displacements at t0 (the
-  controller's sample 0, as :meth:`ControllerUnit.initialise`), resent every
-  ``timeout_s`` until the answer comes or ``init_timeout_s`` has passed (then the
-  controller is lost);
+* ``exit_initialization``: an ``init`` datagram with a new random 64-bit session and the
+  displacements at t0 (the controller's sample 0, as :meth:`ControllerUnit.initialise`),
+  resent every ``timeout_s`` until the answer comes or ``init_timeout_s`` has passed
+  (then the controller is lost; also at once if it answers ``refused``: it serves
+  another session);
 * ``do_step(t, h)``: a ``sample`` datagram with sequence k (the step counter) and
   the displacements, then a wait of at most ``timeout_s`` for the ``currents``
   answering this session and sequence. A datagram that is malformed, of another
@@ -17,7 +18,19 @@ it, a controller anywhere on the network speaks :mod:`scenarios.cosim.udp.link`:
   timeout the policy ``on_timeout`` applies (``hold`` the last currents or
   ``zero`` them) and is counted; ``max_timeouts`` timeouts in a row raise
   :class:`ControllerLostError`, which ends the run with the verdict
-  ``controller lost``.
+  ``controller lost``;
+* ``close``: a ``close`` datagram ends the session at the controller (best effort).
+
+Every datagram carries the HMAC of :class:`~scenarios.cosim.udp.link.LinkAuthenticator`
+under the key of :func:`~scenarios.cosim.udp.link_key.resolve_key` (``key_file``, else
+``MSDS_UDP_KEY``; none only if ``insecure``); an answer whose MAC does not match is
+counted (``bad_mac``) and dropped.
+
+Every wait is bounded (:mod:`~scenarios.cosim.udp.link_settings`) and sliced into
+waits of at most :data:`WAIT_SLICE_S`:
+:meth:`UDPControllerHandle.interrupt` (the master's ``request_stop``, from a signal
+handler) ends a wait within one slice with :class:`LinkInterruptedError` (verdict
+``interrupted``).
 
 Nothing is ever retransmitted within a step: a step's answer is used in that step
 or never. The socket is connected to the controller's address, so the kernel
@@ -26,7 +39,7 @@ listening) is counted as ``refused`` and waited through like silence, as is any
 other socket error (``socket_errors``).
 
 Counters of :meth:`UDPControllerHandle.report`: ``sent`` requests, ``received``
-answers used, ``timeouts``, ``stale`` and ``malformed`` datagrams dropped,
+answers used, ``timeouts``, ``stale``, ``malformed`` and ``bad_mac`` datagrams dropped,
 ``refused``, ``socket_errors``, ``longest_timeout_run``; and the round trip (send
 to answer) of the answered steps, median / 99th percentile / max in µs.
 """
@@ -37,8 +50,7 @@ import math
 import secrets
 import socket
 import time
-from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
@@ -47,19 +59,28 @@ from scenarios.cosim.handles.unit_handle import RealPort, UnitCallError, Variabl
 from scenarios.cosim.realtime.latency import percentiles_us
 from scenarios.cosim.udp.link import (
     DATAGRAM_BYTES,
+    KIND_CLOSE,
     KIND_CURRENTS,
     KIND_INIT,
+    KIND_REFUSED,
     KIND_SAMPLE,
+    BadMACError,
+    LinkAuthenticator,
     MalformedDatagramError,
     decode,
     encode_into,
 )
+from scenarios.cosim.udp.link_key import resolve_key
+from scenarios.cosim.udp.link_settings import UDPControllerSettings, parse_address
 
-__all__ = ["ROUND_TRIP_QUANTILES", "ControllerLostError", "UDPControllerHandle",
-           "UDPControllerSettings", "parse_address"]
+__all__ = ["ROUND_TRIP_QUANTILES", "WAIT_SLICE_S", "ControllerLostError",
+           "LinkInterruptedError", "UDPControllerHandle", "UDPControllerSettings",
+           "parse_address"]
 
 #: The round-trip percentiles reported.
 ROUND_TRIP_QUANTILES = {"median": 0.5, "p99": 0.99, "max": 1.0}
+#: Longest single wait on the socket (s): a stop request is seen within it.
+WAIT_SLICE_S = 0.1
 
 
 class ControllerLostError(UnitCallError):
@@ -68,72 +89,10 @@ class ControllerLostError(UnitCallError):
     verdict_status = "controller lost"
 
 
-def parse_address(text: str) -> tuple[str, int]:
-    """``"host:port"`` (``"[v6 address]:port"`` for IPv6) as (host, port).
+class LinkInterruptedError(UnitCallError):
+    """A stop was requested (:meth:`UDPControllerHandle.interrupt`) during a wait."""
 
-    Raises
-    ------
-    ValueError
-        Not of that form, or the port not in 1 ... 65535 (one line).
-    """
-    host, sep, port = text.rpartition(":")
-    if not sep or not host or not port.isdigit():
-        raise ValueError(f"expected \"host:port\", e.g. \"127.0.0.1:9750\", got {text!r}")
-    if host.startswith("[") and host.endswith("]"):
-        host = host[1:-1]
-    number = int(port)
-    if not 1 <= number <= 65535:
-        raise ValueError(f"port {number} is not in 1 ... 65535")
-    return host, number
-
-
-@dataclass(frozen=True)
-class UDPControllerSettings:
-    """How the plant talks to an external controller (``[units.<name>] udp = ...``).
-
-    Parameters
-    ----------
-    host : str
-        The controller's host name or address.
-    port : int
-        Its UDP port.
-    timeout_s : float
-        Longest wait for a step's answer (s).
-    on_timeout : {"hold", "zero"}
-        Currents after a timeout: the last ones, or zero.
-    max_timeouts : int
-        This many timeouts in a row end the run (``controller lost``).
-    init_timeout_s : float
-        Longest wait for the answer to the init message (s).
-    """
-
-    host: str
-    port: int
-    timeout_s: float = 0.005
-    on_timeout: Literal["hold", "zero"] = "hold"
-    max_timeouts: int = 10
-    init_timeout_s: float = 1.0
-
-    def __post_init__(self) -> None:
-        for name in ("timeout_s", "init_timeout_s"):
-            value = getattr(self, name)
-            if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
-                raise ValueError(f"udp_{name}: expected a finite number > 0, got {value!r}")
-        if self.on_timeout not in ("hold", "zero"):
-            raise ValueError(f"udp_on_timeout: expected \"hold\" or \"zero\", got "
-                             f"{self.on_timeout!r}")
-        if isinstance(self.max_timeouts, bool) or not isinstance(self.max_timeouts, int) \
-                or self.max_timeouts < 1:
-            raise ValueError(f"udp_max_timeouts: expected an integer >= 1, got "
-                             f"{self.max_timeouts!r}")
-        if not 1 <= self.port <= 65535:
-            raise ValueError(f"udp: port {self.port} is not in 1 ... 65535")
-
-    @property
-    def address(self) -> str:
-        """``host:port`` as written."""
-        host = f"[{self.host}]" if ":" in self.host else self.host
-        return f"{host}:{self.port}"
+    verdict_status = "interrupted"
 
 
 _BUFFER_BYTES = 2048  # a larger datagram is truncated, still the wrong size
@@ -153,6 +112,8 @@ class UDPControllerHandle:
 
     Raises
     ------
+    LinkKeyError
+        No usable key (:func:`~scenarios.cosim.udp.link_key.resolve_key`).
     OSError
         The address cannot be resolved, or no socket can be bound and connected to it.
     """
@@ -160,6 +121,8 @@ class UDPControllerHandle:
     def __init__(self, name: str, settings: UDPControllerSettings, capacity: int) -> None:
         self.name = name
         self.settings = settings
+        self._auth = LinkAuthenticator(resolve_key(settings.key_file, settings.insecure,
+                                                   "udp_insecure = true"))
         self.time_s = math.nan
         ports = {p.name: p for p in ControllerUnit.ports}
         names = [*AXES, *(f"i_{a}" for a in AXES)]
@@ -181,6 +144,9 @@ class UDPControllerHandle:
         self._in_view = memoryview(self._in)
         self._out_view = memoryview(self._out)[:DATAGRAM_BYTES]
         self._timeout_ns = int(settings.timeout_s * 1e9)
+        self._slice_s = min(settings.timeout_s, WAIT_SLICE_S)
+        self._interrupted = False
+        self._opened = False  # an init was sent: close the session at the end
         self._rtt_ns = np.zeros(max(int(capacity), 1), dtype=np.int64)
         self._steps_answered = 0
         self._init_rtt_ns = -1
@@ -189,7 +155,8 @@ class UDPControllerHandle:
         self._start = 0.0
         self._in_a_row = 0
         self.counters = {"sent": 0, "received": 0, "timeouts": 0, "stale": 0, "malformed": 0,
-                         "refused": 0, "socket_errors": 0, "longest_timeout_run": 0}
+                         "bad_mac": 0, "refused": 0, "socket_errors": 0,
+                         "longest_timeout_run": 0}
 
     # -- the UnitHandle calls ----------------------------------------------------------------
     def set_parameters(self, values: dict[str, Any]) -> None:
@@ -199,15 +166,16 @@ class UDPControllerHandle:
                              f"no parameters ({', '.join(values)} given)")
 
     def start(self, start_time_s: float) -> None:
-        """A new session: a random session number, the step counter at 0."""
+        """A new session: a random 64-bit session number, the step counter at 0."""
         self._start = float(start_time_s)
-        self._session = secrets.randbits(32)
+        self._session = secrets.randbits(64)
         self._sequence = 0
 
     def exit_initialization(self) -> None:
         """Sample 0: send ``init`` with the displacements at t0 until it is answered."""
         s = self.settings
         deadline = time.perf_counter_ns() + int(s.init_timeout_s * 1e9)
+        self._opened = True
         while True:
             wait = min(self._timeout_ns, deadline - time.perf_counter_ns())
             if wait > 0 and self._exchange(KIND_INIT, self._start, 0.0, wait):
@@ -217,7 +185,8 @@ class UDPControllerHandle:
                     self.name, "exitInitializationMode", "timeout", self._start,
                     f"no answer from udp://{s.address} to the init message within "
                     f"{s.init_timeout_s:g} s (is a controller, e.g. `msds controller-server "
-                    f"--port {s.port}`, listening there?)")
+                    f"--port {s.port}`, listening there, with the same key?"
+                    f"{self._bad_mac_note()})")
         self.time_s = self._start
 
     def set_real(self, port: RealPort) -> None:
@@ -252,16 +221,36 @@ class UDPControllerHandle:
                     f"(udp_max_timeouts), {s.timeout_s * 1e3:g} ms each")
         self.time_s = time_s + step_s
 
+    def interrupt(self) -> None:
+        """Stop waiting: a wait in progress or to come ends within :data:`WAIT_SLICE_S`
+        with :class:`LinkInterruptedError` (safe to call from a signal handler)."""
+        self._interrupted = True
+
     def close(self) -> None:
-        """Close the socket (never raises)."""
+        """End the session (a ``close`` datagram, best effort) and close the socket (never
+        raises)."""
+        if self._opened:
+            self._opened = False
+            self._sequence += 1
+            encode_into(self._out, KIND_CLOSE, self._session, self._sequence,
+                        self.time_s if math.isfinite(self.time_s) else self._start, 0.0,
+                        [0.0] * len(AXES), self._auth)
+            try:
+                self._sock.send(self._out_view)
+            except OSError:
+                pass
         self._sock.close()
+
+    def _bad_mac_note(self) -> str:
+        n = self.counters["bad_mac"]
+        return f"; {n} answers with a wrong MAC dropped" if n else ""
 
     # -- the link ----------------------------------------------------------------------------
     def _exchange(self, kind: int, time_s: float, step_s: float, wait_ns: int) -> bool:
         """Send one request; True when its answer came within ``wait_ns`` (currents set)."""
         c = self.counters
         encode_into(self._out, kind, self._session, self._sequence, time_s, step_s,
-                    self._x.tolist())
+                    self._x.tolist(), self._auth)
         sent = time.perf_counter_ns()
         deadline = sent + wait_ns
         sock = self._sock
@@ -277,14 +266,19 @@ class UDPControllerHandle:
             c["sent"] += 1
             break
         while True:
+            if self._interrupted:
+                raise LinkInterruptedError(
+                    self.name, "exitInitializationMode" if kind == KIND_INIT else "doStep",
+                    "interrupted", time_s, f"a stop was requested while waiting for "
+                    f"udp://{self.settings.address}")
             remaining = deadline - time.perf_counter_ns()
             if remaining <= 0:
                 return False
-            sock.settimeout(remaining / 1e9)
+            sock.settimeout(min(remaining / 1e9, self._slice_s))
             try:
                 n = sock.recv_into(self._in)
             except TimeoutError:
-                return False
+                continue  # a slice: the deadline and a stop request decide
             except ConnectionRefusedError:
                 c["refused"] += 1
                 continue
@@ -292,15 +286,24 @@ class UDPControllerHandle:
                 c["socket_errors"] += 1
                 return False
             try:
-                answer = decode(self._in_view[:n])
-            except MalformedDatagramError:
-                c["malformed"] += 1
+                answer = decode(self._in_view[:n], self._auth)
+            except BadMACError:
+                c["bad_mac"] += 1
                 continue
-            if answer.kind != KIND_CURRENTS:
+            except MalformedDatagramError:
                 c["malformed"] += 1
                 continue
             if answer.session != self._session or answer.sequence != self._sequence:
                 c["stale"] += 1
+                continue
+            if answer.kind == KIND_REFUSED and kind == KIND_INIT:
+                self._opened = False
+                raise ControllerLostError(
+                    self.name, "exitInitializationMode", "refused", time_s,
+                    f"the controller at udp://{self.settings.address} serves another "
+                    "session (one at a time): end that run, or wait for it to end")
+            if answer.kind != KIND_CURRENTS:
+                c["malformed"] += 1
                 continue
             rtt = time.perf_counter_ns() - sent
             if kind == KIND_INIT:
@@ -322,7 +325,8 @@ class UDPControllerHandle:
         s = self.settings
         rtt = self._rtt_ns[: self._steps_answered]
         return {"address": s.address, "timeout_s": s.timeout_s, "on_timeout": s.on_timeout,
-                "max_timeouts": s.max_timeouts, **self.counters,
+                "max_timeouts": s.max_timeouts, "authenticated": self._auth.keyed,
+                **self.counters,
                 "round_trip_us": percentiles_us(rtt, ROUND_TRIP_QUANTILES),
                 "init_round_trip_us": self._init_rtt_ns / 1e3 if self._init_rtt_ns >= 0
                 else None}

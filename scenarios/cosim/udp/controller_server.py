@@ -10,17 +10,29 @@ called exactly as the master calls it: ``init`` sets the six displacements and c
 ``do_step(t, h)`` with the request's t and h. So a run through the link
 computes what the run with the built-in controller computes, bit for bit.
 
-Per client, one run at a time: an ``init`` of a new session (any sender) resets
-the controller and makes that sender the client. A repeated request (same
-session and sequence) gets the same answer again; an older sequence, another
-session or another sender is *stale* and gets none; a datagram that does not
-decode (or is a ``currents``) is *malformed* and gets none.
-:class:`ControllerServer` puts a responder on a UDP socket.
+One session at a time. Every datagram's MAC is checked under the shared key first
+(:class:`~scenarios.cosim.udp.link.LinkAuthenticator`); a wrong one is counted
+(``bad_mac``), logged once per sender and gets no answer. With no session running, an
+``init`` of a new session resets the controller and makes that sender and session the
+client. While one runs, an ``init`` from anyone else (another sender, or another
+session) is *refused*: counted, logged in one line once per sender and session,
+answered ``refused``; the running session goes on untouched. The session ends with the
+client's ``close``, a controller error, or ``idle_s`` without a request from the
+client (a plant that died). An ``init`` of a session that has ended (a replay) is
+stale.
+
+Within the session, a repeated request (same session and sequence) gets the same
+answer again; an older sequence, another session or another sender is *stale* and
+gets none; a datagram that does not decode (or is a ``currents``) is *malformed*
+and gets none. :class:`ControllerServer` puts a responder on a UDP socket.
 """
 
 from __future__ import annotations
 
 import socket
+import time
+from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,16 +40,26 @@ import numpy as np
 
 from fmus.controller_unit import AXES, ControllerUnit
 from scenarios.cosim.udp.link import (
+    AXIS_COUNT,
     DATAGRAM_BYTES,
+    KIND_CLOSE,
     KIND_CURRENTS,
     KIND_INIT,
+    KIND_REFUSED,
+    BadMACError,
     Datagram,
+    LinkAuthenticator,
     MalformedDatagramError,
     decode,
+    encode,
     encode_into,
 )
 
-__all__ = ["ControllerResponder", "ControllerServer", "ServerSettings"]
+__all__ = ["IDLE_MAX_S", "ControllerResponder", "ControllerServer", "ServerSettings"]
+
+#: Upper bound of ``idle_s`` (s).
+IDLE_MAX_S = 600.0
+_REMEMBERED = 1024  # ended sessions kept (replayed inits refused) and log lines not repeated
 
 
 def _index(value_references: np.ndarray) -> slice | np.ndarray:
@@ -60,12 +82,16 @@ class ServerSettings:
     port : int
         UDP port (0 = any free one, see :attr:`ControllerServer.address`).
     poll_s : float
-        How often the serving loop looks whether it is asked to stop (s).
+        How often the serving loop looks whether it is asked to stop (s), at most 0.1 s.
     """
 
     host: str = "127.0.0.1"
     port: int = 9750
     poll_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not 0 < self.poll_s <= 0.1:
+            raise ValueError(f"poll_s: expected a time in (0, 0.1] s, got {self.poll_s!r}")
 
 
 class ControllerResponder:
@@ -76,17 +102,41 @@ class ControllerResponder:
     parameters : dict
         Controller parameters by :class:`ControllerUnit` name
         (:func:`scenarios.runs.units_setup.server_parameters`).
+    key : bytes or None
+        The shared key (:mod:`scenarios.cosim.udp.link_key`); None: no MAC checked (a
+        development link).
+    idle_s : float
+        A session without a request from its client for this long has ended (s), in
+        (0, :data:`IDLE_MAX_S`].
+    log : callable, optional
+        Called with one line per event worth a log (a refused init, a wrong MAC: once per
+        sender).
+    clock : callable
+        Monotonic time (s); a test's fake clock.
 
     Raises
     ------
     ValueError
-        A parameter the controller refuses. A throw-away controller is initialised and
-        stepped once at construction, so this shows at once and any compilation is done
-        before the first run (which would otherwise wait for it).
+        A parameter the controller refuses, or ``idle_s`` out of range. A throw-away
+        controller is initialised and stepped once at construction, so this shows at
+        once and any compilation is done before the first run (which would otherwise
+        wait for it).
     """
 
-    def __init__(self, parameters: dict[str, Any]) -> None:
+    def __init__(self, parameters: dict[str, Any], key: bytes | None, idle_s: float = 10.0,
+                 log: Callable[[str], None] | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        if not 0 < idle_s <= IDLE_MAX_S:
+            raise ValueError(f"idle_s: expected a time in (0, {IDLE_MAX_S:g}] s, got "
+                             f"{idle_s!r}")
         self.parameters = dict(parameters)
+        self._auth = LinkAuthenticator(key)
+        self.idle_s = float(idle_s)
+        self._log = log or (lambda line: None)
+        self._clock = clock
+        self._last_request = 0.0
+        self._ended: deque[int] = deque(maxlen=_REMEMBERED)
+        self._logged: set[Any] = set()
         self._warm_up()
         self._unit: ControllerUnit | None = None
         self._in = _index(ControllerUnit.value_references(AXES))
@@ -98,7 +148,8 @@ class ControllerResponder:
         self._answer = b""
         self.last_error = ""
         self.counters = {"runs": 0, "requests": 0, "answers": 0, "repeated": 0, "stale": 0,
-                         "malformed": 0, "errors": 0}
+                         "malformed": 0, "bad_mac": 0, "refused": 0, "closed": 0,
+                         "errors": 0}
 
     def _warm_up(self) -> None:
         unit = self._new_unit()
@@ -117,19 +168,41 @@ class ControllerResponder:
         (counted as stale, malformed or an error of the controller)."""
         c = self.counters
         try:
-            request = decode(data)
+            request = decode(data, self._auth)
+        except BadMACError:
+            c["bad_mac"] += 1
+            self._log_once(("mac", sender), f"dropped a datagram with a wrong MAC from "
+                           f"{_name(sender)} (another key, or not the plant); further ones "
+                           "from there are counted, not logged")
+            return None
         except MalformedDatagramError:
             c["malformed"] += 1
             return None
-        if request.kind == KIND_CURRENTS:
+        if request.kind in (KIND_CURRENTS, KIND_REFUSED):
             c["malformed"] += 1
             return None
         c["requests"] += 1
-        ours = sender == self._client and request.session == self._session
+        now = self._clock()
+        ours = self._client is not None and sender == self._client \
+            and request.session == self._session
+        if ours:
+            self._last_request = now
+        elif self._client is not None and now - self._last_request > self.idle_s:
+            self._end()  # the client went silent: its session is over
+        if ours and request.kind == KIND_CLOSE:
+            c["closed"] += 1
+            self._end()
+            return None
         if ours and request.sequence == self._sequence:
             c["repeated"] += 1
             return self._answer
         if request.kind == KIND_INIT and not ours:
+            if self._client is not None:
+                return self._refuse(request, sender)
+            if request.session in self._ended:
+                c["stale"] += 1  # a replayed init of a session that has ended
+                return None
+            self._last_request = now
             return self._reset(request, sender)
         if not ours or request.kind == KIND_INIT or request.sequence < self._sequence:
             c["stale"] += 1
@@ -142,6 +215,29 @@ class ControllerResponder:
         except Exception as exc:  # the unit's own error: no answer, the plant times out
             return self._failed(exc)
         return self._reply(request)
+
+    def _log_once(self, key: Any, line: str) -> None:
+        if key not in self._logged:
+            if len(self._logged) >= _REMEMBERED:
+                self._logged.clear()
+            self._logged.add(key)
+            self._log(line)
+
+    def _end(self) -> None:
+        """The session is over: the next init of a new session starts one."""
+        if self._client is not None:
+            self._ended.append(self._session)
+        self._client, self._session, self._sequence, self._unit = None, -1, -1, None
+
+    def _refuse(self, request: Datagram, sender: Any) -> bytes:
+        """An init while a session runs: counted, logged once, answered ``refused``."""
+        self.counters["refused"] += 1
+        self._log_once(("refused", sender, request.session),
+                       f"refused an init from {_name(sender)} (session "
+                       f"{request.session:016x}): serving {_name(self._client)} (session "
+                       f"{self._session:016x}), one session at a time")
+        return encode(request._replace(kind=KIND_REFUSED, values=(0.0,) * AXIS_COUNT),
+                      self._auth)
 
     def _reset(self, request: Datagram, sender: Any) -> bytes | None:
         """A new run: a fresh controller, its sample 0 at t0."""
@@ -161,7 +257,8 @@ class ControllerResponder:
         assert self._unit is not None
         self._sequence = request.sequence
         encode_into(self._buffer, KIND_CURRENTS, request.session, request.sequence,
-                    request.time_s, request.step_s, self._unit.real[self._out].tolist())
+                    request.time_s, request.step_s, self._unit.real[self._out].tolist(),
+                    self._auth)
         self._answer = bytes(self._buffer)
         self.counters["answers"] += 1
         return self._answer
@@ -170,15 +267,24 @@ class ControllerResponder:
         """Count a controller error; the client's session ends here."""
         self.counters["errors"] += 1
         self.last_error = f"{type(exc).__name__}: {exc}"
-        self._session = -1  # every later request of that run is stale
+        self._end()  # every later request of that run is stale
         return None
 
     def summary_line(self) -> str:
         """The counters in one line."""
         c = self.counters
         text = (f"{c['runs']} runs, {c['requests']} requests, {c['answers']} answers "
-                f"({c['repeated']} repeated), {c['stale']} stale, {c['malformed']} malformed")
+                f"({c['repeated']} repeated), {c['stale']} stale, {c['malformed']} malformed, "
+                f"{c['bad_mac']} with a wrong MAC, {c['refused']} inits refused")
         return text + (f", {c['errors']} errors (last: {self.last_error})" if c["errors"] else "")
+
+
+def _name(sender: Any) -> str:
+    """``host:port`` of a socket address (any other sender as it is)."""
+    if isinstance(sender, tuple) and len(sender) >= 2:
+        host = f"[{sender[0]}]" if ":" in str(sender[0]) else sender[0]
+        return f"{host}:{sender[1]}"
+    return str(sender)
 
 
 class ControllerServer:

@@ -13,6 +13,8 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import hmac
 import math
 import socket
 import struct
@@ -33,14 +35,18 @@ from scenarios.cosim.udp.controller_server import (
 )
 from scenarios.cosim.udp.link import (
     DATAGRAM_BYTES,
+    KIND_CLOSE,
     KIND_CURRENTS,
     KIND_INIT,
     KIND_SAMPLE,
+    BadMACError,
     Datagram,
+    LinkAuthenticator,
     MalformedDatagramError,
     decode,
     encode,
 )
+from scenarios.cosim.udp.link_key import KEY_ENV
 from scenarios.runs.run import prepare, run_model, simulate
 from scenarios.runs.scenario_file import load_scenario
 from scenarios.runs.units_setup import server_parameters
@@ -50,6 +56,14 @@ ROOT = Path(__file__).resolve().parents[4]
 FIG10 = ROOT / "scenarios" / "fig10_loaded.toml"
 UDP_SCENARIO = ROOT / "scenarios" / "fig10_udp_controller.toml"
 CURRENTS = [f"controller.i_{a}_amb{k}" for k in (1, 2, 3) for a in ("x", "y")]
+#: The link's key in these tests (both ends; the plant reads it from MSDS_UDP_KEY).
+KEY = b"0123456789abcdef-test-key"
+AUTH = LinkAuthenticator(KEY)
+
+
+@pytest.fixture(autouse=True)
+def _link_key(monkeypatch):
+    monkeypatch.setenv(KEY_ENV, KEY.decode())
 
 
 def _fig10(stop_time_s: float, units: dict | None = None):
@@ -72,7 +86,7 @@ class _Serving:
     """
 
     def __init__(self, scenario, answer=None) -> None:
-        self.responder = ControllerResponder(server_parameters(scenario))
+        self.responder = ControllerResponder(server_parameters(scenario), KEY)
         self.answer = answer
         if answer is None:
             self.server = ControllerServer(self.responder,
@@ -118,18 +132,23 @@ class _Serving:
 
 # -- the datagrams ---------------------------------------------------------------------------
 def test_datagram_layout_is_the_documented_one():
-    message = Datagram(KIND_SAMPLE, 0xDEADBEEF, 12345, 0.25, 1e-4,
+    message = Datagram(KIND_SAMPLE, 0xDEADBEEF01234567, 12345, 0.25, 1e-4,
                        (1e-6, -2e-6, 3.5e-6, 0.0, -1.0, 7.0))
-    data = encode(message)
-    assert len(data) == DATAGRAM_BYTES == 80
-    assert data[0] == udp_link.VERSION == 1 and data[1] == KIND_SAMPLE == 2
+    data = encode(message, AUTH)
+    assert len(data) == DATAGRAM_BYTES == 100
+    assert data[0] == udp_link.VERSION == 2 and data[1] == KIND_SAMPLE == 2
     assert struct.unpack_from("<H", data, 2) == (6,)
-    assert struct.unpack_from("<I", data, 4) == (0xDEADBEEF,)
-    assert struct.unpack_from("<Q", data, 8) == (12345,)
-    assert struct.unpack_from("<dd", data, 16) == (0.25, 1e-4)
-    assert struct.unpack_from("<6d", data, 32) == message.values
-    assert decode(data) == message
-    assert decode(bytearray(data)) == message and decode(memoryview(data)) == message
+    assert struct.unpack_from("<Q", data, 4) == (0xDEADBEEF01234567,)
+    assert struct.unpack_from("<Q", data, 12) == (12345,)
+    assert struct.unpack_from("<dd", data, 20) == (0.25, 1e-4)
+    assert struct.unpack_from("<6d", data, 36) == message.values
+    # the MAC: HMAC-SHA256 of bytes 0 ... 83 under the key, its first 16 bytes
+    assert data[84:] == hmac.new(KEY, data[:84], hashlib.sha256).digest()[:16]
+    assert decode(data, AUTH) == message
+    assert decode(bytearray(data), AUTH) == message
+    assert decode(memoryview(data), AUTH) == message
+    unkeyed = encode(message, LinkAuthenticator(None))
+    assert unkeyed[:84] == data[:84] and unkeyed[84:] == bytes(16)
 
 
 def _patched(data: bytes, offset: int, fmt: str, value) -> bytes:
@@ -138,23 +157,41 @@ def _patched(data: bytes, offset: int, fmt: str, value) -> bytes:
     return bytes(out)
 
 
-GOOD = encode(Datagram(KIND_CURRENTS, 7, 3, 0.0, 1e-4, (0.1, 0.2, 0.3, 0.4, 0.5, 0.6)))
+def _resigned(data: bytes) -> bytes:
+    """``data`` with its MAC made right again (a malformed datagram from a key holder)."""
+    return data[:84] + AUTH.mac(data[:84])
+
+
+GOOD = encode(Datagram(KIND_CURRENTS, 7, 3, 0.0, 1e-4, (0.1, 0.2, 0.3, 0.4, 0.5, 0.6)), AUTH)
 
 
 @pytest.mark.parametrize(("data", "message"), [
-    (GOOD[:20], "20 bytes, shorter than the 32-byte header"),
-    (GOOD[:-8], "72 bytes, expected 80 for 6 values"),
-    (GOOD + b"\0", "81 bytes, expected 80 for 6 values"),
-    (_patched(GOOD, 0, "<B", 2), "version 2, expected 1"),
-    (_patched(GOOD, 1, "<B", 9), "unknown kind 9"),
-    (_patched(GOOD, 2, "<H", 5), "5 values, expected 6"),
-    (_patched(GOOD, 40, "<d", math.nan), "a time or value is NaN or infinite"),
-    (_patched(GOOD, 16, "<d", math.inf), "a time or value is NaN or infinite"),
+    (GOOD[:20], "20 bytes, shorter than the 36-byte header"),
+    (GOOD[:-8], "92 bytes, expected 100 for 6 values and the MAC"),
+    (GOOD + b"\0", "101 bytes, expected 100 for 6 values and the MAC"),
+    (_patched(GOOD, 0, "<B", 1), "version 1, expected 2"),
+    (_resigned(_patched(GOOD, 1, "<B", 9)), "unknown kind 9"),
+    (_resigned(_patched(GOOD, 2, "<H", 5)), "5 values, expected 6"),
+    (_resigned(_patched(GOOD, 44, "<d", math.nan)), "a time or value is NaN or infinite"),
+    (_resigned(_patched(GOOD, 20, "<d", math.inf)), "a time or value is NaN or infinite"),
 ])
 def test_malformed_datagrams_are_refused_with_one_line(data, message):
     with pytest.raises(MalformedDatagramError) as info:
-        decode(data)
+        decode(data, AUTH)
     assert str(info.value) == message
+    assert not isinstance(info.value, BadMACError)
+
+
+@pytest.mark.parametrize("change", ["value", "session", "sequence", "mac", "key"])
+def test_a_changed_datagram_or_another_key_fails_the_mac(change):
+    data = {"value": _patched(GOOD, 36, "<d", 0.11), "session": _patched(GOOD, 4, "<Q", 8),
+            "sequence": _patched(GOOD, 12, "<Q", 4), "mac": GOOD[:-1] + bytes([GOOD[-1] ^ 1]),
+            "key": encode(decode(GOOD, AUTH), LinkAuthenticator(b"another key, 16+ bytes"))
+            }[change]
+    with pytest.raises(BadMACError) as info:
+        decode(data, AUTH)
+    assert str(info.value) == "the MAC does not match (another key, or forged)"
+    assert decode(data, LinkAuthenticator(None)).kind == KIND_CURRENTS  # no key: unchecked
 
 
 @pytest.mark.parametrize(("table", "message"), [
@@ -168,7 +205,22 @@ def test_malformed_datagrams_are_refused_with_one_line(data, message):
     ({"udp": "h:1", "udp_on_timeout": "last"},
      "units.controller.udp_on_timeout: expected \"hold\" or \"zero\", got 'last'"),
     ({"udp": "h:1", "udp_max_timeouts": 0},
-     "units.controller.udp_max_timeouts: expected an integer >= 1, got 0"),
+     "units.controller.udp_max_timeouts: expected an integer in 1 ... 100000, got 0"),
+    ({"udp": "h:1", "udp_timeout_s": 1e9},
+     "units.controller.udp_timeout_s: 1e+09 s is above the bound of 10 s"),
+    ({"udp": "h:1", "udp_init_timeout_s": 601.0},
+     "units.controller.udp_init_timeout_s: 601 s is above the bound of 600 s"),
+    ({"udp": "h:1", "udp_max_timeouts": 100_001},
+     "units.controller.udp_max_timeouts: expected an integer in 1 ... 100000, got 100001"),
+    ({"udp": "h:1", "udp_timeout_s": 10.0, "udp_max_timeouts": 61},
+     "units.controller.udp_max_timeouts: 61 x udp_timeout_s 10 s = 610 s of silence "
+     "before the controller is lost, above the bound of 600 s"),
+    ({"udp": "h:1", "udp_key_file": 3},
+     "units.controller.udp_key_file: expected a file path, got 3"),
+    ({"udp": "h:1", "udp_insecure": "yes"},
+     "units.controller.udp_insecure: expected true or false, got 'yes'"),
+    ({"udp": "h:1", "udp_insecure": True, "udp_key_file": "k"},
+     "units.controller.udp_insecure: not with udp_key_file (a key, or none)"),
     ({"udp": "h:1", "role": "controller"}, "units.controller.role: not with udp"),
     ({"udp": "h:1", "fmu": "Controller"}, "units.controller.fmu: give either fmu or udp"),
 ])
@@ -218,18 +270,20 @@ def _fake(kinds_before: list[str], answer_right: bool = True):
 
     def answer(responder, data, sender):
         right = responder.handle(data, sender)
-        if right is None or decode(data).kind == KIND_INIT:
+        if right is None or decode(data, AUTH).kind in (KIND_INIT, KIND_CLOSE):
             return [] if right is None else [right]
-        r = decode(right)
+        r = decode(right, AUTH)
         wrong = {
             "short": right[:40],
             "long": right + b"\0\0\0\0",
             "version": bytes([9]) + right[1:],
-            "kind": encode(r._replace(kind=KIND_SAMPLE)),
-            "count": _patched(right, 2, "<H", 7),
-            "nan": _patched(right, 32, "<d", math.nan),
-            "old": encode(r._replace(sequence=r.sequence - 1)),
-            "session": encode(r._replace(session=(r.session + 1) % 2**32)),
+            "kind": encode(r._replace(kind=KIND_SAMPLE), AUTH),
+            "count": _resigned(_patched(right, 2, "<H", 7)),
+            "nan": _resigned(_patched(right, 36, "<d", math.nan)),
+            "mac": _patched(right, 36, "<d", r.values[0] + 1.0),  # a changed current
+            "unkeyed": encode(r._replace(values=(0.0,) * 6), LinkAuthenticator(None)),
+            "old": encode(r._replace(sequence=r.sequence - 1), AUTH),
+            "session": encode(r._replace(session=(r.session + 1) % 2**64), AUTH),
         }
         return [wrong[k] for k in kinds_before] + ([right] if answer_right else [])
 
@@ -237,12 +291,13 @@ def _fake(kinds_before: list[str], answer_right: bool = True):
 
 
 MALFORMED = ["short", "long", "version", "kind", "count", "nan"]
+BAD_MAC = ["mac", "unkeyed"]
 STALE = ["old", "session"]
 
 
-def test_malformed_and_stale_datagrams_are_counted_and_never_used():
+def test_malformed_wrong_mac_and_stale_datagrams_are_counted_and_never_used():
     builtin = scenario_from(stop_time_s=0.03)
-    with _Serving(builtin, _fake(MALFORMED + STALE)) as serving:
+    with _Serving(builtin, _fake(MALFORMED + BAD_MAC + STALE)) as serving:
         scenario = scenario_from(stop_time_s=0.03, units={"controller": {
             "udp": f"127.0.0.1:{serving.port}", "udp_timeout_s": 5.0}})
         outcome = simulate(scenario, "linear", "native", *prepare(scenario))
@@ -252,6 +307,7 @@ def test_malformed_and_stale_datagrams_are_counted_and_never_used():
     link = outcome.links["controller"]
     assert link["received"] == 1201 and link["timeouts"] == 0
     assert link["malformed"] == 1200 * len(MALFORMED)
+    assert link["bad_mac"] == 1200 * len(BAD_MAC)
     assert link["stale"] == 1200 * len(STALE)
 
 
@@ -338,14 +394,14 @@ def test_no_controller_listening_is_lost_at_initialisation():
 
 
 def test_the_responder_resets_repeats_and_drops_as_documented():
-    responder = ControllerResponder(server_parameters(scenario_from()))
+    responder = ControllerResponder(server_parameters(scenario_from()), KEY)
     x = (1e-5, -2e-5, 3e-5, 0.0, 1e-6, -1e-6)
 
     def ask(kind, session, sequence, sender="a", t=0.0):
         answer = responder.handle(encode(Datagram(kind, session, sequence, t,
-                                                  0.0 if kind == KIND_INIT else 1e-4, x)),
-                                  sender)
-        return None if answer is None else decode(answer)
+                                                  0.0 if kind == KIND_INIT else 1e-4, x),
+                                         AUTH), sender)
+        return None if answer is None else decode(answer, AUTH)
 
     first = ask(KIND_INIT, 1, 0)
     assert (first.kind, first.session, first.sequence) == (KIND_CURRENTS, 1, 0)
@@ -358,10 +414,14 @@ def test_the_responder_resets_repeats_and_drops_as_documented():
     assert ask(KIND_SAMPLE, 2, 3) is None  # another session
     assert ask(KIND_SAMPLE, 1, 3, sender="b") is None  # another sender
     assert ask(KIND_INIT, 1, 0) is None  # the session is past its init
-    assert responder.handle(b"\x01\x02", "a") is None
-    assert responder.handle(encode(step1._replace(session=1)), "a") is None
+    assert responder.handle(b"\x02\x02", "a") is None
+    assert responder.handle(encode(step1._replace(session=1), AUTH), "a") is None
     assert responder.counters == {"runs": 1, "requests": 9, "answers": 3, "repeated": 2,
-                                  "stale": 4, "malformed": 2, "errors": 0}
+                                  "stale": 4, "malformed": 2, "bad_mac": 0, "refused": 0,
+                                  "closed": 0, "errors": 0}
+    assert ask(KIND_CLOSE, 1, 3) is None  # the run is over
+    assert responder.counters["closed"] == 1
+    assert ask(KIND_INIT, 1, 0) is None  # a replayed init of the ended session: stale
     again = ask(KIND_INIT, 7, 0, sender="b")  # a new run: reset, the same sample 0
     assert again.values == first.values and responder.counters["runs"] == 2
     assert ask(KIND_SAMPLE, 7, 1, sender="b", t=0.0).values == step1.values
