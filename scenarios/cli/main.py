@@ -79,7 +79,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--realtime", action="store_true",
                      help="pace the macro steps to the wall clock at h, report latencies")
-    server = sub.add_parser("controller-server",
+    server = sub.add_parser("controller-server", allow_abbrev=False,  # no "--key SECRET"
                             help="the built-in PID behind the UDP controller link")
     server.add_argument("--port", type=int, required=True, help="UDP port (0: any free one)")
     server.add_argument("--host", default="127.0.0.1",
@@ -285,22 +285,6 @@ def _controller_key(args: argparse.Namespace) -> int:
     return 0
 
 
-def _exposure_warning(host: str, keyed: bool) -> str | None:
-    """The warning for a server bound beyond this machine, or None on loopback."""
-    import ipaddress
-
-    try:
-        if ipaddress.ip_address(host).is_loopback:
-            return None
-    except ValueError:
-        pass
-    who = ("anyone who can reach it and holds the key can drive the plant's currents; "
-           "the datagrams are not encrypted" if keyed else
-           "WITHOUT a key (--insecure): anyone who can reach it can drive the plant's "
-           "currents and take over the link")
-    return (f"msds controller-server: warning: listening on {host}, not loopback: {who}")
-
-
 def _controller_server(args: argparse.Namespace) -> int:
     import signal
 
@@ -308,6 +292,7 @@ def _controller_server(args: argparse.Namespace) -> int:
         ControllerResponder,
         ControllerServer,
         ServerSettings,
+        exposure_warning,
     )
     from scenarios.cosim.udp.link_key import resolve_key
     from scenarios.runs.scenario_file import load_scenario
@@ -330,9 +315,9 @@ def _controller_server(args: argparse.Namespace) -> int:
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         host, port = server.address
-        warning = _exposure_warning(host, key is not None)
+        warning = exposure_warning(host, key is not None)
         if warning:
-            print(warning, file=sys.stderr, flush=True)
+            log(f"warning: {warning}")
         if key is None:
             log("warning: --insecure: datagrams are not authenticated")
         print(f"msds controller-server: listening on udp://{host}:{port} with the PID of "

@@ -29,6 +29,7 @@ and gets none. :class:`ControllerServer` puts a responder on a UDP socket.
 
 from __future__ import annotations
 
+import ipaddress
 import socket
 import time
 from collections import deque
@@ -55,7 +56,8 @@ from scenarios.cosim.udp.link import (
     encode_into,
 )
 
-__all__ = ["IDLE_MAX_S", "ControllerResponder", "ControllerServer", "ServerSettings"]
+__all__ = ["IDLE_MAX_S", "ControllerResponder", "ControllerServer", "ServerSettings",
+           "exposure_warning"]
 
 #: Upper bound of ``idle_s`` (s).
 IDLE_MAX_S = 600.0
@@ -277,6 +279,28 @@ class ControllerResponder:
                 f"({c['repeated']} repeated), {c['stale']} stale, {c['malformed']} malformed, "
                 f"{c['bad_mac']} with a wrong MAC, {c['refused']} inits refused")
         return text + (f", {c['errors']} errors (last: {self.last_error})" if c["errors"] else "")
+
+
+def exposure_warning(host: str, keyed: bool) -> str | None:
+    """What a server bound to ``host`` exposes, in one line; None on a loopback address.
+
+    Parameters
+    ----------
+    host : str
+        The bound address (``0.0.0.0``: every interface).
+    keyed : bool
+        Whether the datagrams are authenticated.
+    """
+    try:
+        if ipaddress.ip_address(host).is_loopback:
+            return None
+    except ValueError:  # a host name: not known to be loopback
+        pass
+    who = ("anyone who can reach it and holds the key can drive the plant's currents, and "
+           "anyone on the path can read the datagrams (not encrypted)" if keyed else
+           "WITHOUT a key (--insecure) anyone who can reach it can drive the plant's "
+           "currents")
+    return f"listening on {host}, not loopback: {who}"
 
 
 def _name(sender: Any) -> str:

@@ -24,6 +24,7 @@ from fmus.model_data.records import DEFAULT_MODEL_FILE
 from scenarios.cli.main import main
 from scenarios.cosim.master.co_simulation import CoSimulation
 from scenarios.cosim.system.description import unit_spec
+from scenarios.cosim.udp.link_key import KEY_ENV
 from scenarios.runs.run import master_settings, prepare
 from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE, load_scenario
 from scenarios.runs.units_setup import close_all, open_units, operation_signals
@@ -32,8 +33,15 @@ ROOT = Path(__file__).resolve().parents[3]
 UDP_SCENARIO = ROOT / "scenarios" / "fig10_udp_controller.toml"
 #: At standstill nothing is analysed and only the real-time figure is drawn (fast tests).
 NO_SPEED = ("omega_inner_rad_s = 200.0", "omega_inner_rad_s = 0.0")
+#: The link's key in these tests (both ends: MSDS_UDP_KEY).
+KEY = "cli-test-key-0123456789"
 REALTIME_KEYS = {"steps", "step_s", "misses", "miss_percent", "computation_us", "lateness_us",
                  "wall_time_s", "real_time_factor", "too_slow", "setup_us", "figure"}
+
+
+@pytest.fixture(autouse=True)
+def _link_key(monkeypatch):
+    monkeypatch.setenv(KEY_ENV, KEY)
 
 
 def _case(tmp_path: Path, source: Path, changes: list[tuple[str, str]]) -> Path:
@@ -53,7 +61,7 @@ def _server(*args: str):
     proc = subprocess.Popen(
         [sys.executable, "-m", "scenarios.cli.main", "controller-server", "--port", "0", *args],
         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env={**os.environ, "PYTHONPATH": str(ROOT)})
+        env={**os.environ, "PYTHONPATH": str(ROOT), KEY_ENV: KEY})
     try:
         selector = selectors.DefaultSelector()
         selector.register(proc.stdout, selectors.EVENT_READ)
@@ -130,7 +138,7 @@ def test_the_server_refuses_a_port_in_use_with_one_line(capsys):
 def test_a_run_against_the_controller_server_and_its_clean_stop(tmp_path, capsys):
     with _server("--scenario", str(UDP_SCENARIO)) as (proc, port, listening):
         assert "with the PID of fig10_udp_controller (kp 40, ki 100 1/s, kd 0.05 s, " \
-               "T_s 2.5e-05 s)" in listening
+               "T_s 2.5e-05 s), authenticated;" in listening
         path = _case(tmp_path, UDP_SCENARIO, [
             ('udp = "127.0.0.1:9750"', f'udp = "127.0.0.1:{port}"'),
             ("udp_timeout_s = 0.005", "udp_timeout_s = 5.0"), NO_SPEED,
@@ -142,14 +150,16 @@ def test_a_run_against_the_controller_server_and_its_clean_stop(tmp_path, capsys
         printed = capsys.readouterr().out
         assert "nmcm [native]: stable" in printed
         assert f"controller over udp://127.0.0.1:{port}: sent 801, received 801, timeouts 0, " \
-               "stale 0, malformed 0; round trip median/p99/max " in printed
+               "stale 0, malformed 0, wrong MAC 0; round trip median/p99/max " in printed
         link = json.loads((out / "nmcm" / "summary.json").read_text())["links"]["controller"]
         assert link["sent"] == link["received"] == 801
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=30) == 0
         stdout, stderr = proc.communicate(timeout=30)
-    assert stdout.strip() == ("msds controller-server: stopped after 2 runs, 1602 requests, "
-                              "1602 answers (0 repeated), 0 stale, 0 malformed")
+    # each run ends its session with a close: the second one's init is served at once
+    assert stdout.strip() == ("msds controller-server: stopped after 2 runs, 1604 requests, "
+                              "1602 answers (0 repeated), 0 stale, 0 malformed, 0 with a "
+                              "wrong MAC, 0 inits refused")
     assert stderr == ""
 
 
