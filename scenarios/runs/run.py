@@ -272,7 +272,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
             warn(line)
         build_needed_fmus(system, backend, fmu_dir)
         check_fmu_files(system, scenario)  # a bad FMU is refused before anything is written
-        check_udp_addresses(system, scenario)  # and so is a bad UDP address
+        check_udp_addresses(system, scenario, warn)  # and so is a bad UDP address (or key)
         setting = _RunSetting(scenario, model, system, backend, show_progress, fmu_dir,
                               RealTimeSettings(scenario.simulation.step_s) if realtime
                               else None, stop, bearing_capacity_curves(model.amb))

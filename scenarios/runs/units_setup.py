@@ -17,8 +17,9 @@ SSP export (:mod:`scenarios.runs.ssp_export`) both use them.
 from __future__ import annotations
 
 import contextlib
+import ipaddress
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -283,14 +284,26 @@ def _udp_handle(spec: UnitSpec, where: str, capacity: int) -> UDPControllerHandl
                              f"{exc.strerror or exc}") from None
 
 
-def check_udp_addresses(system: SystemDescription, scenario: Scenario) -> None:
+def check_udp_addresses(system: SystemDescription, scenario: Scenario,
+                        warn: Callable[[str], None] | None = None) -> None:
     """Open and close the socket of every unit over UDP, its key read, before anything
     runs or is written: :class:`ModelFileError` naming ``units.<name>.udp`` (or the key's
-    file or variable) if it cannot be."""
+    file or variable) if it cannot be. ``warn`` is called with one line per link without
+    a key (``udp_insecure = true``)."""
     scenario_name = Path(scenario.source).name
     for name, spec in system.units.items():
         if spec.udp is not None:
-            _udp_handle(spec, f"{scenario_name}: units.{name}", 1).close()
+            where = f"{scenario_name}: units.{name}"
+            handle = _udp_handle(spec, where, 1)
+            try:
+                peer = handle.peer_host
+            finally:
+                handle.close()
+            if spec.udp.insecure and warn is not None:
+                who = "any process on this machine" if ipaddress.ip_address(peer).is_loopback \
+                    else "anyone who can reach the network path"
+                warn(f"{where}.udp_insecure: the link to {spec.udp.address} is not "
+                     f"authenticated: {who} can send the plant its currents")
 
 
 def fmu_variables(model_description: Any) -> dict[str, VariableInfo]:

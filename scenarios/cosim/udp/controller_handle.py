@@ -221,6 +221,11 @@ class UDPControllerHandle:
                     f"(udp_max_timeouts), {s.timeout_s * 1e3:g} ms each")
         self.time_s = time_s + step_s
 
+    @property
+    def peer_host(self) -> str:
+        """The controller's address the socket is connected to (numeric)."""
+        return str(self._sock.getpeername()[0])
+
     def interrupt(self) -> None:
         """Stop waiting: a wait in progress or to come ends within :data:`WAIT_SLICE_S`
         with :class:`LinkInterruptedError` (safe to call from a signal handler)."""

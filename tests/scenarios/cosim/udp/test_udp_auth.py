@@ -318,3 +318,15 @@ def test_the_key_is_never_a_command_line_option(capsys):
 ])
 def test_a_server_beyond_loopback_names_its_exposure(host, keyed, expected):
     assert exposure_warning(host, keyed) == expected
+
+
+def test_a_plant_without_a_key_warns_in_one_line_before_the_run():
+    scenario = scenario_from(units=_udp(9, udp_insecure=True))
+    lines = []
+    check_udp_addresses(prepare(scenario)[1], scenario, lines.append)
+    assert lines == ["test_scenario.toml: units.controller.udp_insecure: the link to "
+                     "127.0.0.1:9 is not authenticated: any process on this machine can "
+                     "send the plant its currents"]
+    keyed = scenario_from(units=_udp(9))  # the key from MSDS_UDP_KEY: no warning
+    check_udp_addresses(prepare(keyed)[1], keyed, lines.append)
+    assert len(lines) == 1
