@@ -226,6 +226,12 @@ class UDPControllerHandle:
         """The controller's address the socket is connected to (numeric)."""
         return str(self._sock.getpeername()[0])
 
+    @property
+    def local_address(self) -> tuple[str, int]:
+        """The plant's own (host, port) of the link."""
+        host, port = self._sock.getsockname()[:2]
+        return str(host), int(port)
+
     def interrupt(self) -> None:
         """Stop waiting: a wait in progress or to come ends within :data:`WAIT_SLICE_S`
         with :class:`LinkInterruptedError` (safe to call from a signal handler)."""

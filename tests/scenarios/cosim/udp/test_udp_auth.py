@@ -141,6 +141,51 @@ def test_forged_inits_during_a_run_change_nothing():
     assert serving.lines[1].endswith("), one session at a time")
 
 
+def test_a_flood_at_both_ends_during_a_run_is_dropped_and_changes_nothing():
+    builtin = scenario_from(stop_time_s=0.03)
+    reference, _ = run_model(builtin, "linear", "native", *prepare(builtin))
+    flood = 300
+    with _Server() as serving, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as attacker:
+        scenario = scenario_from(stop_time_s=0.03, units=_udp(serving.port))
+        model, system = prepare(scenario)
+        from scenarios.cosim.master.co_simulation import CoSimulation
+        from scenarios.runs.run import master_settings
+        from scenarios.runs.units_setup import close_all, open_units, operation_signals
+
+        handles = open_units(system, scenario, model, "linear", "native")
+        plant = handles["controller"].local_address
+
+        class Flooder:
+            def before_step(self, k):
+                if k % 100 == 0 and k <= 1000:  # 10 bursts
+                    for j in range(flood // 10):
+                        garbage = os.urandom(100) if j % 2 else _init(k + j, LinkAuthenticator(
+                            b"not the key, but 16+ bytes"))
+                        attacker.sendto(garbage, ("127.0.0.1", serving.port))
+                        # forged currents at the plant: its socket is connected to the
+                        # server, the kernel drops them before the plant sees them
+                        attacker.sendto(encode(Datagram(3, 0, k, 0.0, 0.0, (3.0,) * 6), AUTH),
+                                        plant)
+
+            def after_step(self, k):
+                pass
+
+        try:
+            result = CoSimulation(system, handles, operation_signals(scenario, model),
+                                  master_settings(scenario, model)).run(None, Flooder())
+            link = handles["controller"].report()
+        finally:
+            close_all(handles)
+    assert result.series.values.tobytes() == reference.series.values.tobytes()
+    assert link["received"] == 1201 and link["timeouts"] == 0
+    assert link["stale"] == link["malformed"] == link["bad_mac"] == 0  # never seen
+    c = serving.responder.counters
+    # random bytes are malformed (wrong size or version) or fail the MAC; never answered
+    assert c["bad_mac"] + c["malformed"] == flood and c["runs"] == 1
+    assert c["answers"] == 1201 and c["refused"] == 0
+    assert len(serving.lines) == 1  # one line for the one sender
+
+
 def _handle(port: int, **settings) -> UDPControllerHandle:
     settings = {"timeout_s": 0.5, "init_timeout_s": 5.0, **settings}
     handle = UDPControllerHandle("controller", UDPControllerSettings(
