@@ -16,7 +16,8 @@ One session at a time. Every datagram's MAC is checked under the shared key firs
 ``init`` of a new session resets the controller and makes that sender and session the
 client. While one runs, an ``init`` from anyone else (another sender, or another
 session) is *refused*: counted, logged in one line once per sender and session,
-answered ``refused``; the running session goes on untouched. The session ends with the
+answered ``refused``; the running session goes on untouched (the log stops after
+100 such lines; the counters do not). The session ends with the
 client's ``close``, a controller error, or ``idle_s`` without a request from the
 client (a plant that died). An ``init`` of a session that has ended (a replay) is
 stale.
@@ -61,7 +62,8 @@ __all__ = ["IDLE_MAX_S", "ControllerResponder", "ControllerServer", "ServerSetti
 
 #: Upper bound of ``idle_s`` (s).
 IDLE_MAX_S = 600.0
-_REMEMBERED = 1024  # ended sessions kept (replayed inits refused) and log lines not repeated
+_REMEMBERED = 1024  # ended sessions kept (replayed inits refused)
+_LOGGED_MAX = 100  # distinct log lines, then silence (a flood from many ports logs no more)
 
 
 def _index(value_references: np.ndarray) -> slice | np.ndarray:
@@ -219,11 +221,15 @@ class ControllerResponder:
         return self._reply(request)
 
     def _log_once(self, key: Any, line: str) -> None:
-        if key not in self._logged:
-            if len(self._logged) >= _REMEMBERED:
-                self._logged.clear()
-            self._logged.add(key)
-            self._log(line)
+        """Log ``line`` the first time ``key`` comes; after :data:`_LOGGED_MAX` lines, one
+        last line and no more (the counters go on)."""
+        if key in self._logged or len(self._logged) > _LOGGED_MAX:
+            return
+        self._logged.add(key)
+        if len(self._logged) > _LOGGED_MAX:
+            line = (f"{_LOGGED_MAX} lines logged; further wrong MACs and refused inits are "
+                    "counted, not logged")
+        self._log(line)
 
     def _end(self) -> None:
         """The session is over: the next init of a new session starts one."""

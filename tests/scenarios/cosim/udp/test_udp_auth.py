@@ -375,3 +375,15 @@ def test_a_plant_without_a_key_warns_in_one_line_before_the_run():
     keyed = scenario_from(units=_udp(9))  # the key from MSDS_UDP_KEY: no warning
     check_udp_addresses(prepare(keyed)[1], keyed, lines.append)
     assert len(lines) == 1
+
+
+def test_the_server_log_is_bounded_under_a_flood_from_many_senders():
+    lines = []
+    responder = ControllerResponder(server_parameters(scenario_from()), KEY, log=lines.append)
+    forged = _init(1, LinkAuthenticator(b"not the key, but 16+ bytes"))
+    for port in range(1000, 1300):
+        assert responder.handle(forged, ("127.0.0.1", port)) is None
+    assert responder.counters["bad_mac"] == 300
+    assert len(lines) == 101
+    assert lines[-1] == ("100 lines logged; further wrong MACs and refused inits are counted, "
+                         "not logged")
