@@ -6,7 +6,7 @@ Run from the repository root::
 
 Two servers, each in its own process (as in a real set-up, no shared interpreter lock):
 
-* ``echo``: a bare Python UDP echo of the 80-byte datagram, the floor of the kernel's
+* ``echo``: a bare Python UDP echo of the 100-byte datagram, the floor of the kernel's
   loopback and Python's socket calls;
 * ``pid``: ``msds controller-server`` (the project's PID behind the protocol), driven
   through :class:`scenarios.cosim.udp.controller_handle.UDPControllerHandle` exactly as the
