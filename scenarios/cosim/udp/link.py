@@ -120,24 +120,34 @@ class LinkAuthenticator:
 
     def __init__(self, key: bytes | None) -> None:
         self.keyed = key is not None
-        # the key's inner and outer hash states, copied per datagram (cheaper than anew)
-        self._base = None if key is None else hmac.new(key, digestmod=hashlib.sha256)
+        self._inner = self._outer = None
+        if key is not None:
+            # HMAC (RFC 2104) from the two padded-key hash states, copied per datagram:
+            # half the cost of copying an hmac object (tested equal to hmac.new)
+            block = hashlib.sha256().block_size
+            padded = (hashlib.sha256(key).digest() if len(key) > block else key).ljust(
+                block, b"\0")
+            self._inner = hashlib.sha256(bytes(b ^ 0x36 for b in padded))
+            self._outer = hashlib.sha256(bytes(b ^ 0x5C for b in padded))
 
     def mac(self, body: bytes | bytearray | memoryview) -> bytes:
         """The MAC of ``body`` (bytes 0 ... 83 of a datagram)."""
-        if self._base is None:
+        if self._inner is None or self._outer is None:
             return _NO_MAC
-        mac = self._base.copy()
-        mac.update(body)
-        return mac.digest()[:MAC_BYTES]
+        inner = self._inner.copy()
+        inner.update(body)
+        outer = self._outer.copy()
+        outer.update(inner.digest())
+        return outer.digest()[:MAC_BYTES]
 
     def matches(self, data: bytes | bytearray | memoryview) -> bool:
         """True if the MAC of the :data:`DATAGRAM_BYTES`-byte ``data`` is right (always
         without a key); compared in constant time."""
-        if self._base is None:
+        if self._inner is None:
             return True
-        return hmac.compare_digest(self.mac(data[:_BODY_BYTES]),
-                                   bytes(data[_BODY_BYTES:DATAGRAM_BYTES]))
+        view = memoryview(data)
+        return hmac.compare_digest(self.mac(view[:_BODY_BYTES]),
+                                   view[_BODY_BYTES:DATAGRAM_BYTES])
 
 
 class Datagram(NamedTuple):

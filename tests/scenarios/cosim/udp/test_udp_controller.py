@@ -151,6 +151,13 @@ def test_datagram_layout_is_the_documented_one():
     assert unkeyed[:84] == data[:84] and unkeyed[84:] == bytes(16)
 
 
+@pytest.mark.parametrize("size", [16, 63, 64, 65, 200])
+def test_the_mac_is_hmac_sha256_of_the_standard_library_for_any_key_length(size):
+    key = bytes(range(256))[:size]
+    body = encode(Datagram(KIND_SAMPLE, 5, 6, 0.5, 1e-4, (1.0,) * 6), AUTH)[:84]
+    assert LinkAuthenticator(key).mac(body) == hmac.new(key, body, hashlib.sha256).digest()[:16]
+
+
 def _patched(data: bytes, offset: int, fmt: str, value) -> bytes:
     out = bytearray(data)
     struct.pack_into(fmt, out, offset, value)
