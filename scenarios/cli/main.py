@@ -289,6 +289,7 @@ def _controller_server(args: argparse.Namespace) -> int:
     import signal
 
     from scenarios.cosim.udp.controller_server import (
+        IDLE_MAX_S,
         ControllerResponder,
         ControllerServer,
         ServerSettings,
@@ -298,6 +299,8 @@ def _controller_server(args: argparse.Namespace) -> int:
     from scenarios.runs.scenario_file import load_scenario
     from scenarios.runs.units_setup import server_parameters
 
+    if not 0 < args.idle_s <= IDLE_MAX_S:
+        raise ValueError(f"--idle-s {args.idle_s:g}: expected a time in (0, {IDLE_MAX_S:g}] s")
     key = resolve_key(args.key_file, args.insecure, "--insecure")
     scenario = load_scenario(args.scenario)
     values = server_parameters(scenario)

@@ -387,3 +387,10 @@ def test_the_server_log_is_bounded_under_a_flood_from_many_senders():
     assert len(lines) == 101
     assert lines[-1] == ("100 lines logged; further wrong MACs and refused inits are counted, "
                          "not logged")
+
+
+@pytest.mark.parametrize("value", ["0", "601", "nan"])
+def test_the_server_idle_time_is_bounded(value, capsys):
+    assert main(["controller-server", "--port", "0", "--idle-s", value]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"msds: error: --idle-s {float(value):g}: expected a time in (0, 600] s")
