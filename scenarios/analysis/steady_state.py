@@ -51,12 +51,17 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import get_window
 
-from scenarios.analysis.harmonics import combination_frequencies, fit_harmonics
+from scenarios.analysis.harmonics import (
+    CombinationFrequency,
+    combination_frequencies,
+    fit_harmonics,
+)
 from scenarios.cosim.master.recorder import TimeSeries
 
 __all__ = [
-    "AMB_LABELS", "PROBES", "Component", "ComponentFit", "SteadyState", "SteadyStateSettings",
-    "amplitude_spectrum", "fit_components", "fit_components_of", "judge_steady_state",
+    "AMB_LABELS", "PROBES", "RESOLUTION_PERIODS", "Component", "ComponentFit", "SteadyState",
+    "SteadyStateSettings", "WindowNeed", "amplitude_spectrum", "fit_components",
+    "fit_components_of", "fitted_combinations", "judge_steady_state", "shortest_window",
 ]
 
 PROBES = ("amb1", "disk1", "isb_inner", "disk2", "amb2", "amb3", "disk3", "disk4", "isb_outer")
@@ -302,6 +307,77 @@ class ComponentFit:
         return self.component(label).amplitude
 
 
+#: Periods of the closest spacing of the fitted frequencies that one analysis window must
+#: hold (-): the shortest window is ``RESOLUTION_PERIODS / spacing``. The joint
+#: least-squares fit of the Fig. 10 frequencies (f_i, f_o and every combination of
+#: order <= 3, the mean and a quadratic drift, all 6.37 Hz apart) amplifies white
+#: noise in an amplitude, against isolated sines, by 9.7 at 0.75 periods, 3.8 at 1,
+#: 1.34 at 1.5 and 1.07 at 1.91 (the default 0.3 s window); below about half a period
+#: the fit is singular (amplitudes of metres from micrometres of response). 1.5
+#: keeps that amplification below 1.4.
+RESOLUTION_PERIODS = 1.5
+
+
+@dataclass(frozen=True)
+class WindowNeed:
+    """The shortest analysis window that separates the fitted frequencies.
+
+    Attributes
+    ----------
+    window_s : float
+        ``RESOLUTION_PERIODS / spacing_hz`` (s); 0 when nothing is fitted.
+    spacing_hz : float
+        Closest spacing of the fitted frequencies and 0 Hz (the mean) (Hz).
+    pair : str
+        The closest pair, e.g. ``"f_i and f_o"`` or ``"f_o-f_i and the mean"``.
+    """
+
+    window_s: float
+    spacing_hz: float
+    pair: str
+
+
+def fitted_combinations(f_inner_hz: float, f_outer_hz: float, settings: SteadyStateSettings,
+                        nyquist_hz: float) -> list[CombinationFrequency]:
+    """The combination frequencies :func:`fit_components_of` fits: those of
+    :func:`~scenarios.analysis.harmonics.combination_frequencies` below ``nyquist_hz`` (Hz)."""
+    combos = combination_frequencies(f_inner_hz, f_outer_hz, settings.max_order,
+                                     settings.min_separation_hz)
+    return [c for c in combos if c.frequency_hz < nyquist_hz]
+
+
+def shortest_window(f_inner_hz: float, f_outer_hz: float, settings: SteadyStateSettings,
+                    nyquist_hz: float) -> WindowNeed:
+    """The shortest window that separates what :func:`fit_components_of` fits.
+
+    A window of length T resolves two frequencies Δf apart when it holds
+    :data:`RESOLUTION_PERIODS` periods of their beat, T Δf >= RESOLUTION_PERIODS; the
+    mean (and drift) counts as a component at 0 Hz.
+
+    Parameters
+    ----------
+    f_inner_hz, f_outer_hz : float
+        f_i and f_o (Hz), > 0.
+    settings : SteadyStateSettings
+        ``max_order`` and ``min_separation_hz`` of the fitted frequencies.
+    nyquist_hz : float
+        Nyquist frequency of the record (Hz): frequencies at or above it are not fitted.
+
+    Returns
+    -------
+    WindowNeed
+    """
+    combos = fitted_combinations(f_inner_hz, f_outer_hz, settings, nyquist_hz)
+    if not combos:
+        return WindowNeed(0.0, math.inf, "")
+    points = [(0.0, "the mean"), *((c.frequency_hz, c.label) for c in combos)]
+    gaps = [(b[0] - a[0], a[1], b[1]) for a, b in zip(points[:-1], points[1:], strict=True)]
+    smallest = min(g[0] for g in gaps)
+    gap, low, high = next(g for g in gaps if g[0] <= smallest * (1.0 + 1e-9))  # the lowest
+    return WindowNeed(RESOLUTION_PERIODS / gap, gap,
+                      f"{high} and the mean" if low == "the mean" else f"{low} and {high}")
+
+
 def fit_components(t_s: np.ndarray, x: np.ndarray, f_inner_hz: float, f_outer_hz: float,
                    settings: SteadyStateSettings | None = None) -> ComponentFit:
     """:func:`fit_components_of` of one channel (see there)."""
@@ -333,10 +409,8 @@ def fit_components_of(t_s: np.ndarray, x: np.ndarray, f_inner_hz: float, f_outer
     """
     s = settings or SteadyStateSettings()
     t = np.asarray(t_s, dtype=float)
-    combos = combination_frequencies(f_inner_hz, f_outer_hz, s.max_order, s.min_separation_hz)
-    if t.size > 1:
-        nyquist = 0.5 * (t.size - 1) / (t[-1] - t[0])
-        combos = [c for c in combos if c.frequency_hz < nyquist]
+    nyquist = 0.5 * (t.size - 1) / (t[-1] - t[0]) if t.size > 1 else math.inf
+    combos = fitted_combinations(f_inner_hz, f_outer_hz, s, nyquist)
     amps, means = fit_harmonics(t, np.asarray(x, dtype=float),
                                 np.array([c.frequency_hz for c in combos]),
                                 drift_order=s.drift_order)
