@@ -17,6 +17,13 @@ native loop (:func:`~scenarios.cosim.master.native_loop.run_block`) calls it ins
 loop, so both loops judge alike by construction. :func:`touchdown_verdict` and
 :func:`saturation_verdict` word the events as verdicts (a non-finite output's verdict
 names the unit and variable: the master's, which knows the ports).
+
+One verdict is judged after the run, from the record: currents that swing from limit
+to limit never hold one value, so no saturation is reported, yet the machine is not
+stable: a run with a coil axis's current within 1 % of its limit in more than half
+of the analysis window's samples is a ``limit cycle at the current limit``
+(:func:`limit_cycle_verdict`; measured by
+:func:`scenarios.analysis.run_analysis.analyse_run`), not ``stable``.
 """
 
 from __future__ import annotations
@@ -29,8 +36,12 @@ from numpy.typing import NDArray
 
 from scenarios.cosim.master.records import Verdict
 
-__all__ = ["GO_ON", "NON_FINITE", "SATURATED", "TOUCHDOWN", "journal_beyond_clearance",
-           "saturation_verdict", "supervise", "touchdown_verdict"]
+__all__ = ["GO_ON", "LIMIT_CYCLE", "NON_FINITE", "SATURATED", "TOUCHDOWN",
+           "journal_beyond_clearance", "limit_cycle_verdict", "saturation_verdict", "supervise",
+           "touchdown_verdict"]
+
+#: The verdict of currents at their limits most of the analysis window.
+LIMIT_CYCLE = "limit cycle at the current limit"
 
 #: What :func:`supervise` found (``where``: the journal or bearing, 0-based).
 GO_ON, NON_FINITE, TOUCHDOWN, SATURATED = range(4)
@@ -111,3 +122,17 @@ def saturation_verdict(bearing: int, t: float, since_s: float, limit_a: float,
     return Verdict("current saturated", t, f"AMB {bearing + 1}",
                    f"control current of AMB {bearing + 1} held at its limit {limit_a:g} A "
                    f"from t = {since_s:.4f} s for {hold_s:g} s")
+
+
+def limit_cycle_verdict(axis: str, fraction: float, limit_a: float, window_start_s: float,
+                        window_stop_s: float) -> Verdict:
+    """``limit cycle at the current limit``: a control current within 1 % of its limit
+    ``limit_a`` (A) in ``fraction`` (-) of the samples from ``window_start_s`` to
+    ``window_stop_s`` (s), most often that of ``axis`` (e.g. ``"amb1_x"``)."""
+    amb, _, ax = axis.partition("_")
+    where = f"AMB {amb.removeprefix('amb')} {ax}".strip()
+    return Verdict(LIMIT_CYCLE, window_stop_s, where,
+                   f"a control current within 1 % of its limit {limit_a:g} A in "
+                   f"{100.0 * fraction:.0f} % of the samples from t = {window_start_s:.4f} s "
+                   f"to {window_stop_s:.4f} s (most often {where}): the loop cycles between "
+                   "the limits, it is not stable")
