@@ -50,6 +50,7 @@ import numpy as np
 from scenarios.cosim.fmi.exchange import FMIExchange, exchange_library
 from scenarios.cosim.fmi.fmu_handle import FMUHandle
 from scenarios.cosim.handles.unit_handle import RealPort, UnitCallError, UnitHandle
+from scenarios.cosim.master.command_limit import CommandLimit
 from scenarios.cosim.master.exchange_schedule import (
     DO_STEP,
     GET_OUTPUTS,
@@ -189,9 +190,12 @@ class CoSimulation:
         self._operations = [
             (op, handles[u], self.inputs[u], self.outputs[u], self._gather_index[u])
             for op, u in ((op, settings.order[j]) for op, j in self._schedule.tolist())]
-        #: every unit an FMU: the exchange of a step in one C call (None: Python's loop)
+        #: an external controller's commands clipped to the limit (None: all built-in)
+        self.command_limit = self._command_limit()
+        #: every unit an FMU: the exchange of a step in one C call (None: Python's loop;
+        #: so too with an external controller, whose commands the master clips)
         self._exchange: FMIExchange | None = None
-        lib = exchange_library() if all(
+        lib = exchange_library() if self.command_limit is None and all(
             isinstance(handles[u], FMUHandle) for u in settings.order) else None
         if lib is not None:
             order = settings.order
@@ -199,6 +203,24 @@ class CoSimulation:
                 lib, [handles[u] for u in order], [self.inputs[u] for u in order],
                 [self.outputs[u] for u in order], [self._gather_index[u] for u in order],
                 self._bus, self._schedule)
+
+    def _command_limit(self) -> CommandLimit | None:
+        """The clip of the current outputs of the supervised controller when it is not
+        built-in (a vendor FMU, a controller over UDP); see :mod:`.command_limit`."""
+        endpoints = [e for pair in self.system.currents for e in pair]
+        units = {e.split(".", 1)[0] for e in endpoints}
+        if len(units) != 1:
+            return None
+        unit = units.pop()
+        spec = self.system.units.get(unit)
+        if spec is None or spec.builtin:
+            return None
+        source = (f"UDP {spec.udp.host}:{spec.udp.port}" if spec.udp is not None
+                  else f"FMU {spec.fmu}")
+        columns = np.array([self._offsets[unit] + self._locate(e)[1] for e in endpoints],
+                           dtype=np.intp)
+        return CommandLimit(unit, source, [e.split(".", 1)[1] for e in endpoints], columns,
+                            self.settings.current_limit_a)
 
     def _variable(self, unit: str, variable: str, causality: str) -> int:
         spec = self.system.units[unit]
@@ -284,6 +306,8 @@ class CoSimulation:
                 handle.set_real(self.inputs[unit])
                 handle.exit_initialization()
                 handle.get_real(self.outputs[unit])
+                if self.command_limit is not None and unit == self.command_limit.unit:
+                    self.command_limit.apply(self._bus, t0)
             row.take(recorded, out=recorder.row_buffer)
             recorder.commit(t0)
             k = 1
@@ -331,7 +355,8 @@ class CoSimulation:
         wall = time.perf_counter() - wall0
         verdict = state.verdict or state.saturation or Verdict(
             "stable", None, "", "no touchdown, no divergence, no current held at its limit")
-        return MasterResult(recorder.series(), verdict, state.last_step, wall)
+        return MasterResult(recorder.series(), verdict, state.last_step, wall,
+                            {} if self.command_limit is None else self.command_limit.report())
 
     def _generic_step(self, k: int, state: _RunState) -> None:
         """Macro step k (from t_(k-1)) unit by unit through the handles; supervise."""
@@ -341,6 +366,7 @@ class CoSimulation:
         if self._exchange is not None:
             self._exchange.step(t, s.step_s)
         else:
+            limit = self.command_limit
             for op, handle, inputs, outputs, gather in self._operations:
                 if op == SET_INPUTS:
                     self._bus.take(gather, out=inputs.values)
@@ -349,6 +375,8 @@ class CoSimulation:
                     handle.do_step(t, s.step_s)
                 elif op == GET_OUTPUTS:
                     handle.get_real(outputs)
+                    if limit is not None and handle is self.handles[limit.unit]:
+                        limit.apply(self._bus, t + s.step_s)
                 elif not math.isfinite(outputs.values.dot(outputs.values)):
                     break  # STOP_IF_NOT_FINITE
         self._judge(s.start_time_s + k * s.step_s, state)
@@ -419,8 +447,12 @@ class CoSimulation:
             bad = np.flatnonzero(~np.isfinite(port.values))
             if bad.size:
                 name = self.output_names[unit][int(bad[0])]
+                physical = "" if unit == "operation" else (
+                    self.handles[unit].variables[self.system.units[unit].fmu_name(name)].unit
+                    or "")
                 return Verdict("diverged", t, f"{unit}.{name}",
-                               f"unit {unit!r}: output {name} is "
+                               f"unit {unit!r}: output {name}"
+                               f"{f' ({physical})' if physical else ''} is "
                                f"{port.values[int(bad[0])]} at t = {t:.6g} s")
         return Verdict("diverged", t, "", f"outputs overflow at t = {t:.6g} s")
 

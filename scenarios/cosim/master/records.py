@@ -8,7 +8,7 @@ what with and how it ended.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -98,12 +98,18 @@ class Verdict:
 
 @dataclass(frozen=True)
 class MasterResult:
-    """Recorded series, verdict and cost of a run."""
+    """Recorded series, verdict and cost of a run.
+
+    ``clamped_commands``: an external controller's current commands beyond the limit,
+    clipped by the master (:meth:`~scenarios.cosim.master.command_limit.CommandLimit.report`;
+    empty if none).
+    """
 
     series: TimeSeries
     verdict: Verdict
     steps: int
     wall_time_s: float
+    clamped_commands: dict = field(default_factory=dict)
 
     @property
     def macro_step_us(self) -> float:
