@@ -211,16 +211,18 @@ def _run(args: argparse.Namespace) -> int:
                 f"{s['wall_time_s']:.1f} s wall, {s['macro_step_us']:.0f} us per step")
         print(line)
         _print_realtime_and_links(s)
+        if "clamped_commands" in s:
+            print(f"        warning: {s['clamped_commands']['message']}")
         a = s.get("analysis")
         if a:
             disk1 = a["probes"].get("disk1", {})
             steady = a["steady_state"]
             settled = (f"settled at {steady['settle_time_s']:.2f} s" if steady["settled"]
                        else f"NOT settled ({steady['reason']})")
-            print(f"        disk 1: x f_i {disk1.get('x_fi_m', float('nan')):.3e} m, "
-                  f"f_o {disk1.get('x_fo_m', float('nan')):.3e} m; "
-                  f"y f_i {disk1.get('y_fi_m', float('nan')):.3e} m, "
-                  f"f_o {disk1.get('y_fo_m', float('nan')):.3e} m ({settled})")
+            m = {k: "not determined" if disk1.get(k) is None else f"{disk1[k]:.3e} m"
+                 for k in ("x_fi_m", "x_fo_m", "y_fi_m", "y_fo_m")}  # None: not determined
+            print(f"        disk 1: x f_i {m['x_fi_m']}, f_o {m['x_fo_m']}; "
+                  f"y f_i {m['y_fi_m']}, f_o {m['y_fo_m']} ({settled})")
         for name, reason in s.get("figures_skipped", {}).items():
             print(f"        warning: {name} not drawn ({reason})")
         machine = s.get("machine_stability")

@@ -16,7 +16,9 @@ For each AMB model of the scenario, :func:`run_scenario` writes into
   (``realtime``: steps, misses, computation and lateness percentiles, the set-up step);
 
 and ``<out>/summary.json`` with one entry per model. A unit over UDP adds its link
-counters and round-trip times to the summary (``links``). What was computed before
+counters and round-trip times to the summary (``links``); an external controller's
+commands beyond the current limit, clamped by the master, are counted and named
+(``clamped_commands``). What was computed before
 a touchdown, a failure or an interruption is written too. The summaries are written
 first; the folder is replaced whole at the end (never a mix of two runs).
 """
@@ -39,6 +41,7 @@ from fmus.model_data.model import MSDSModel, load_model
 from scenarios.analysis.iso14839 import vibration_zones
 from scenarios.analysis.run_analysis import RunAnalysis, analyse_run
 from scenarios.cosim.master.co_simulation import CoSimulation, MasterResult, MasterSettings
+from scenarios.cosim.master.supervision import limit_cycle_verdict
 from scenarios.cosim.realtime.pacer import (
     RealTimePacer,
     RealTimeReport,
@@ -217,6 +220,8 @@ def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str
         "steps": result.steps,
         "host": {"python": platform.python_version(), "machine": platform.machine()},
     }
+    if result.clamped_commands:  # an external controller beyond the limit, named
+        summary["clamped_commands"] = result.clamped_commands
     series = result.series
     clearance = sim.touchdown_clearance_ratio * model.amb.air_gap_m
     analysis = None
@@ -227,6 +232,11 @@ def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str
         series, clearance, steady_from_s=None if analysis is None else analysis.steady.fit_start_s)
     if analysis is not None:
         summary["analysis"] = analysis.to_dict()
+        cycle = analysis.limit_cycle
+        if cycle is not None and result.verdict.status == "stable":
+            summary["verdict"] = limit_cycle_verdict(
+                *cycle, pid.current_limit_a, analysis.steady.fit_start_s,
+                analysis.steady.fit_stop_s).to_dict()
     return summary, analysis
 
 
@@ -245,7 +255,9 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
     other). ``stop``: a signal ends the present run after its step (verdict
     ``interrupted``, what was computed is written) and starts no further one.
     ``warn``: called with each line of
-    :func:`~scenarios.runs.plausibility.plausibility_warnings` before the runs.
+    :func:`~scenarios.runs.plausibility.plausibility_warnings` before the runs; an
+    analysis window too short for the scenario's speeds is refused before them
+    (:func:`~scenarios.runs.plausibility.check_analysis_window`).
     ``force``: write even if ``out_dir`` holds files msds did not write (else
     :class:`~scenarios.runs.results_folder.ForeignFolderError` before anything runs);
     that folder is then kept, renamed, and ``warn`` says where.
@@ -259,7 +271,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
         not be written (disk full, read-only); an earlier run in ``out_dir`` stays.
     """
     from amb_nmcm.capacity import bearing_capacity_curves
-    from scenarios.runs.plausibility import plausibility_warnings
+    from scenarios.runs.plausibility import check_analysis_window, plausibility_warnings
 
     backend = backend or scenario.simulation.backend
     digest = scenario_digest(scenario.source) if Path(scenario.source).is_file() else None
@@ -268,6 +280,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
     runs: list[ModelRun] = []
     try:
         model, system = prepare(scenario)
+        check_analysis_window(scenario, model)  # a window that cannot separate f_i, f_o
         for line in plausibility_warnings(scenario, model) if warn is not None else ():
             warn(line)
         build_needed_fmus(system, backend, fmu_dir)

@@ -43,6 +43,7 @@ from scenarios.runs.machine_stability import (
     linear_loop,
     newmark_steps_per_sample,
 )
+from scenarios.runs.plausibility import MAX_SPEED_RAD_S
 from scenarios.runs.scenario_file import Scenario, load_scenario
 from scenarios.runs.units_setup import controller_parameters, start_speeds
 from scenarios.sweeps.point import json_ready, point_key, scenario_digest, scenario_with
@@ -79,7 +80,8 @@ class SensitivitySettings:
     model_points : int
         Points of the linear models' logarithmic grid.
     omega_inner_rad_s : float, optional
-        Inner rotor speed (rad/s); default the scenario's.
+        Inner rotor speed (rad/s), finite, |omega| <= MAX_SPEED_RAD_S (2000); default
+        the scenario's.
     refine_at_peak : bool
         Also measure each axis at the frequency of its peak in the co-simulation's
         linear model (a coarse grid misses a sharp peak).
@@ -110,6 +112,12 @@ class SensitivitySettings:
                              f"{self.amplitude_m!r}")
         if self.amb_model not in ("linear", "nmcm"):
             raise ValueError(f"--amb-model: expected linear or nmcm, got {self.amb_model!r}")
+        w = self.omega_inner_rad_s
+        if w is not None and not (np.isfinite(w) and abs(w) <= MAX_SPEED_RAD_S):
+            raise ValueError(f"--omega-inner-rad-s: {w!r} rad/s is outside the range the model "
+                             f"is meant for; expected a finite speed from "
+                             f"{-MAX_SPEED_RAD_S:g} to {MAX_SPEED_RAD_S:g} rad/s (the sign is "
+                             "the direction of rotation)")
         if self.settle_s < 0.0 or self.min_window_s <= 0.0 or self.model_points < 2:
             raise ValueError("settle_s must be >= 0, min_window_s > 0, model_points >= 2")
 
