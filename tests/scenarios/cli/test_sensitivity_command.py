@@ -41,6 +41,10 @@ def test_model_only_prints_the_zone_table_and_writes_the_files(tmp_path, capsys)
     (["--amplitude-m", "1e-4"], "--amplitude-m: 0.0001 m saturates the control current: the "
                                 "linear model gives"),
     (["--amplitude-m", "0"], "--amplitude-m: expected a number > 0"),
+    # X07: the option, the unit and the range named
+    *[([f"--omega-inner-rad-s={v}"], f"--omega-inner-rad-s: {w} rad/s is outside the range "
+       "the model is meant for; expected a finite speed from -2000 to 2000 rad/s")
+      for v, w in (("inf", "inf"), ("nan", "nan"), ("-1e9", "-1000000000.0"))],
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, message):
     out = tmp_path / "sens"
