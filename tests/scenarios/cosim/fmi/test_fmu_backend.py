@@ -118,7 +118,7 @@ def test_a_mapping_naming_a_missing_variable_lists_what_the_fmu_has(fmu_dir, fix
 
 @pytest.mark.parametrize(("mode", "status", "stop_s", "text"), [
     (1, "diverged", 0.010025,
-     r"^unit 'controller': output i_y_amb1 is nan at t = 0\.010025 s$"),
+     r"^unit 'controller': output i_y_amb1 \(A\) is nan at t = 0\.010025 s$"),
     (2, "failed", 0.01, r"^unit 'controller': fmi2DoStep returned fatal at t = 0\.01 s: .*"
                         r"FaultyController: failing on purpose"),
 ])
