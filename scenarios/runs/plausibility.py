@@ -15,6 +15,11 @@ windows is not refused (short smoke runs are legitimate): its steady state is ju
 ``NOT settled (record ... shorter than two ... windows)`` and its amplitudes are
 reported only where the fit is determined
 (:func:`~scenarios.analysis.run_analysis.undetermined_reason`).
+
+The current limit lives in one place, ``controller.current_limit_a`` (the master
+supervises and clamps by it, :mod:`scenarios.cosim.master.command_limit`): a
+``units.controller.parameters.current_limit`` that differs from it is refused
+(:func:`check_current_limit`). :func:`check_before_run` makes both checks.
 """
 
 from __future__ import annotations
@@ -29,7 +34,8 @@ from scenarios.analysis.steady_state import RESOLUTION_PERIODS, shortest_window
 from scenarios.runs.scenario_file import Scenario
 from scenarios.runs.units_setup import controller_parameters, start_speeds
 
-__all__ = ["MAX_SPEED_RAD_S", "check_analysis_window", "plausibility_warnings"]
+__all__ = ["MAX_SPEED_RAD_S", "check_analysis_window", "check_before_run", "check_current_limit",
+           "plausibility_warnings"]
 
 #: Largest rotor speed taken without a warning (rad/s): about 19,000 rpm, five times
 #: the paper's highest speed; the FE rotor's modes and the AMB model are not meant
@@ -105,3 +111,31 @@ def check_analysis_window(scenario: Scenario, model: MSDSModel) -> None:
             f"to separate f_i = {f_i:.4g} Hz, f_o = {f_o:.4g} Hz and their combinations: "
             f"{need.pair} are {need.spacing_hz:.4g} Hz apart; expected window_s >= "
             f"{need.window_s:.4g} s ({RESOLUTION_PERIODS:g} periods of {need.spacing_hz:.4g} Hz)")
+
+
+def check_current_limit(scenario: Scenario, model: MSDSModel) -> None:
+    """Refuse a controller ``current_limit`` parameter that differs from the scenario's
+    ``controller.current_limit_a`` (the limit the master supervises and clamps by).
+
+    Raises
+    ------
+    ModelFileError
+        One line naming the file, both fields and their values (A).
+    """
+    spec = scenario.units.get("controller")
+    value = spec.parameters.get(spec.fmu_name("current_limit")) if spec is not None else None
+    if value is None:
+        return
+    limit = controller_parameters(model, scenario).current_limit_a
+    if not isinstance(value, int | float) or isinstance(value, bool) or float(value) != limit:
+        raise ModelFileError(
+            f"{Path(scenario.source).name}: units.controller.parameters.current_limit = "
+            f"{value!r} A differs from controller.current_limit_a = {limit:g} A, the limit the "
+            "master supervises and clamps by; set the limit once, in [controller] "
+            "current_limit_a")
+
+
+def check_before_run(scenario: Scenario, model: MSDSModel) -> None:
+    """:func:`check_analysis_window` and :func:`check_current_limit` (``ModelFileError``)."""
+    check_analysis_window(scenario, model)
+    check_current_limit(scenario, model)

@@ -257,7 +257,8 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
     ``warn``: called with each line of
     :func:`~scenarios.runs.plausibility.plausibility_warnings` before the runs; an
     analysis window too short for the scenario's speeds is refused before them
-    (:func:`~scenarios.runs.plausibility.check_analysis_window`).
+    (:func:`~scenarios.runs.plausibility.check_before_run`), and so is a controller
+    ``current_limit`` parameter other than ``controller.current_limit_a``.
     ``force``: write even if ``out_dir`` holds files msds did not write (else
     :class:`~scenarios.runs.results_folder.ForeignFolderError` before anything runs);
     that folder is then kept, renamed, and ``warn`` says where.
@@ -271,7 +272,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
         not be written (disk full, read-only); an earlier run in ``out_dir`` stays.
     """
     from amb_nmcm.capacity import bearing_capacity_curves
-    from scenarios.runs.plausibility import check_analysis_window, plausibility_warnings
+    from scenarios.runs.plausibility import check_before_run, plausibility_warnings
 
     backend = backend or scenario.simulation.backend
     digest = scenario_digest(scenario.source) if Path(scenario.source).is_file() else None
@@ -280,7 +281,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
     runs: list[ModelRun] = []
     try:
         model, system = prepare(scenario)
-        check_analysis_window(scenario, model)  # a window that cannot separate f_i, f_o
+        check_before_run(scenario, model)  # a too-short window, a second current limit
         for line in plausibility_warnings(scenario, model) if warn is not None else ():
             warn(line)
         build_needed_fmus(system, backend, fmu_dir)

@@ -11,7 +11,11 @@ from fmus.model_data.model import load_model
 from fmus.model_data.records import DEFAULT_MODEL_FILE, ModelFileError
 from scenarios.analysis.steady_state import RESOLUTION_PERIODS
 from scenarios.cli.main import main
-from scenarios.runs.plausibility import check_analysis_window, plausibility_warnings
+from scenarios.runs.plausibility import (
+    check_analysis_window,
+    check_before_run,
+    plausibility_warnings,
+)
 from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE, load_scenario
 
 ONE_MODEL = ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')
@@ -105,3 +109,20 @@ def test_n09_currents_from_limit_to_limit_are_not_stable(tmp_path, capsys):
     assert summary["analysis"]["fraction_any_near_limit"] > 0.5
     assert "limit cycle at the current limit - a control current within 1 % of its limit 3 A" \
         in capsys.readouterr().out
+
+
+def test_u_big_a_second_current_limit_on_the_controller_is_refused(tmp_path, capsys):
+    """The limit lives in [controller] current_limit_a: a 50 A parameter beside 3 A."""
+    path = _case(tmp_path, [], extra='\n[units.controller]\nfmu = "Controller"\n'
+                 'role = "controller"\nparameters = { current_limit = 50.0 }\n')
+    out = tmp_path / "out"
+    assert _run(path, out) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("msds: error: case.toml: units.controller.parameters.current_limit = 50.0 A "
+                   "differs from controller.current_limit_a = 3 A, the limit the master "
+                   "supervises and clamps by; set the limit once, in [controller] "
+                   "current_limit_a")
+    assert not out.exists()
+    same = load_scenario(_case(tmp_path, [], extra='\n[units.controller]\nfmu = "Controller"\n'
+                               'role = "controller"\nparameters = { current_limit = 3.0 }\n'))
+    check_before_run(same, load_model(same.model_path()))  # the same limit twice: fine
