@@ -11,6 +11,12 @@ Each ``plot_*`` function writes one PNG and returns its path;
   (paper Fig. 12);
 * ``force_current.png``: (i_y, f_y) of each AMB over the bearing-capacity curves
   (paper Figs 9c/10c).
+
+A long record is drawn with bounded cost (:mod:`scenarios.analysis.trace_decimation`):
+time traces and the spectrum with at most ``max_points`` points each (min/max per
+bucket, the peaks kept exactly), the orbits and the (i, f) trajectories over the last
+:data:`~scenarios.analysis.trace_decimation.PARAMETRIC_POINTS` samples of the fit window
+(the span drawn is in the title); ``max_points = None`` draws every sample.
 """
 
 from __future__ import annotations
@@ -30,6 +36,12 @@ from scenarios.analysis.steady_state import (
     SteadyState,
     amplitude_spectrum,
     fit_components,
+)
+from scenarios.analysis.trace_decimation import (
+    FIGURE_POINTS,
+    PARAMETRIC_POINTS,
+    minmax_decimate,
+    tail,
 )
 from scenarios.cosim.master.recorder import TimeSeries
 
@@ -52,7 +64,8 @@ def _probe_title(probe: str) -> str:
 
 
 def plot_time_history(series: TimeSeries, probe: str, path: str | Path,
-                      steady: SteadyState | None = None) -> Path:
+                      steady: SteadyState | None = None,
+                      max_points: int | None = FIGURE_POINTS) -> Path:
     """x and y of a rotor probe against t, with the settle time and the fit window.
 
     Parameters
@@ -65,6 +78,8 @@ def plot_time_history(series: TimeSeries, probe: str, path: str | Path,
         PNG to write.
     steady : SteadyState, optional
         Marks the settle time (vertical line) and shades the fit window.
+    max_points : int or None
+        Points per trace at most (min/max decimation; None: every sample).
     """
     t = series.t_s
     xy = [series.channel(f"rotor.{ax}_{probe}") for ax in "xy"]
@@ -72,7 +87,8 @@ def plot_time_history(series: TimeSeries, probe: str, path: str | Path,
     fig = new_figure(9.0, 5.5)
     axes = fig.subplots(2, 1, sharex=True)
     for ax, name, v, colour in zip(axes, "xy", xy, ("C0", "C1"), strict=True):
-        ax.plot(t, v * factor, lw=0.6, color=colour, label=name)
+        ax.plot(*minmax_decimate(t, v * factor, max_points), lw=0.6, color=colour,
+                label=name)
         if steady is not None:
             span = "fit window" if steady.settled else "last window (not settled)"
             ax.axvspan(steady.fit_start_s, steady.fit_stop_s, color="C2", alpha=0.12,
@@ -95,7 +111,8 @@ def plot_time_history(series: TimeSeries, probe: str, path: str | Path,
 
 
 def plot_orbits(series: TimeSeries, path: str | Path, fit_start_s: float,
-                clearance_m: float | None = None) -> Path:
+                clearance_m: float | None = None,
+                max_points: int | None = PARAMETRIC_POINTS) -> Path:
     """Shaft-centre orbits (µm, equal aspect) at every rotor probe over the fit window.
 
     Parameters
@@ -111,8 +128,10 @@ def plot_orbits(series: TimeSeries, path: str | Path, fit_start_s: float,
         Touchdown clearance at the AMBs (m): drawn as a circle about the bearing
         centre when the orbit would stay visible next to it, otherwise written in the
         panel.
+    max_points : int or None
+        Samples drawn at most: the last ones of the fit window (None: all of them).
     """
-    keep = series.t_s >= fit_start_s
+    keep = _last_of_window(series.t_s, fit_start_s, max_points)
     fig = new_figure(10.0, 10.0)
     axes = fig.subplots(3, 3)
     for ax, probe in zip(axes.ravel(), PROBES, strict=True):
@@ -146,8 +165,24 @@ def plot_orbits(series: TimeSeries, path: str | Path, fit_start_s: float,
     if legend:
         fig.legend(list(legend.values()), list(legend), loc="outside lower center",
                    ncols=len(legend), fontsize=9)
-    fig.suptitle(f"Shaft-centre orbits, t ≥ {fit_start_s:.3g} s (y vertical)")
+    fig.suptitle(f"Shaft-centre orbits, {_span(series.t_s, keep, fit_start_s)} (y vertical)")
     return save_png(fig, path)
+
+
+def _last_of_window(t_s: np.ndarray, start_s: float, max_points: int | None) -> slice:
+    """The samples from ``start_s`` on, at most the last ``max_points`` of them."""
+    first = int(np.searchsorted(t_s, start_s, side="left"))
+    last = tail(t_s.size - first, max_points)
+    return slice(first + last.start, first + last.stop)
+
+
+def _span(t_s: np.ndarray, keep: slice, start_s: float) -> str:
+    """``t ≥ start`` or, when the samples drawn begin later, the span drawn."""
+    drawn = t_s[keep]
+    if drawn.size and keep.start > int(np.searchsorted(t_s, start_s, side="left")):
+        return (f"last {drawn[-1] - drawn[0]:.3g} s (t ≥ {drawn[0]:.4g} s) of the fit "
+                f"window t ≥ {start_s:.3g} s")
+    return f"t ≥ {start_s:.3g} s"
 
 
 def _circle(radius: float) -> Circle:
@@ -157,7 +192,8 @@ def _circle(radius: float) -> Circle:
 
 def plot_spectrum(series: TimeSeries, probe: str, path: str | Path,
                   fit: tuple[ComponentFit, ComponentFit] | None, f_inner_hz: float,
-                  f_outer_hz: float, fit_start_s: float) -> Path:
+                  f_outer_hz: float, fit_start_s: float,
+                  max_points: int | None = FIGURE_POINTS) -> Path:
     """Hann amplitude spectrum (log) of x and y of a probe with the fitted components.
 
     Parameters
@@ -174,6 +210,8 @@ def plot_spectrum(series: TimeSeries, probe: str, path: str | Path,
         f_i and f_o (Hz); the plot spans 0 … 4 f_o.
     fit_start_s : float
         Start of the fit window (s).
+    max_points : int or None
+        Points of each drawn spectrum at most (min/max decimation; None: every bin).
 
     Notes
     -----
@@ -191,8 +229,8 @@ def plot_spectrum(series: TimeSeries, probe: str, path: str | Path,
     for ax, name, comp in zip(axes, "xy", fit, strict=True):
         freq, amp = amplitude_spectrum(t, series.channel(f"rotor.{name}_{probe}")[keep])
         shown = freq <= f_max
-        ax.semilogy(freq[shown], 1e6 * amp[shown], lw=0.8, color="C0",
-                    label="Hann spectrum (coherent gain)")
+        ax.semilogy(*minmax_decimate(freq[shown], 1e6 * amp[shown], max_points), lw=0.8,
+                    color="C0", label="Hann spectrum (coherent gain)")
         a_fi = comp.amplitude("f_i")
         marks = [c for c in comp.components if c.frequency_hz <= f_max]
         labelled = [c for c in marks if c.amplitude > 1e-4 * a_fi or c.label in ("f_i", "f_o")]
@@ -227,7 +265,7 @@ def _axis_name(channel: str) -> str:
 
 
 def plot_current(series: TimeSeries, path: str | Path, channel: str = "controller.i_y_amb1",
-                 limit_a: float = 3.0) -> Path:
+                 limit_a: float = 3.0, max_points: int | None = FIGURE_POINTS) -> Path:
     """A control current against t with the ±limit lines, and the last 0.2 s zoomed.
 
     Parameters
@@ -240,13 +278,16 @@ def plot_current(series: TimeSeries, path: str | Path, channel: str = "controlle
         Control-current channel (A).
     limit_a : float
         Current limit (A).
+    max_points : int or None
+        Points per trace at most (min/max decimation; None: every sample).
     """
     t, i = series.t_s, series.channel(channel)
     fig = new_figure(9.0, 5.5)
     axes = fig.subplots(2, 1)
     zoom = t >= t[-1] - 0.2
     for ax, keep, what in ((axes[0], slice(None), "whole run"), (axes[1], zoom, "last 0.2 s")):
-        ax.plot(t[keep], i[keep], lw=0.7, color="C0", label="$i_c$")
+        ax.plot(*minmax_decimate(t[keep], i[keep], max_points), lw=0.7, color="C0",
+                label="$i_c$")
         for sign in (1.0, -1.0):
             ax.axhline(sign * limit_a, color="C3", ls="--", lw=0.9,
                        label=f"±{limit_a:g} A limit" if sign > 0 else None)
@@ -264,7 +305,8 @@ def plot_current(series: TimeSeries, path: str | Path, channel: str = "controlle
 def plot_force_current(series: TimeSeries, path: str | Path,
                        capacity_curves: BearingCapacityCurves | None,
                        amb_labels: Sequence[str] = ("amb1", "amb2", "amb3"),
-                       fit_start_s: float | None = None) -> Path:
+                       fit_start_s: float | None = None,
+                       max_points: int | None = PARAMETRIC_POINTS) -> Path:
     """(i_y, f_y) of each AMB over the fit window on the bearing-capacity curves.
 
     Parameters
@@ -280,8 +322,11 @@ def plot_force_current(series: TimeSeries, path: str | Path,
         One panel per AMB.
     fit_start_s : float, optional
         Start of the fit window (s); the whole run when None.
+    max_points : int or None
+        Samples drawn at most: the last ones of the window (None: all of them).
     """
-    keep = series.t_s >= (series.t_s[0] if fit_start_s is None else fit_start_s)
+    start = float(series.t_s[0]) if fit_start_s is None else fit_start_s
+    keep = _last_of_window(series.t_s, start, max_points)
     fig = new_figure(4.2 * len(amb_labels), 4.2)
     axes = np.atleast_1d(fig.subplots(1, len(amb_labels), squeeze=False)[0])
     for ax, amb in zip(axes, amb_labels, strict=True):
@@ -304,7 +349,9 @@ def plot_force_current(series: TimeSeries, path: str | Path,
         ax.grid(True, alpha=0.3)
     if axes[0].get_legend_handles_labels()[0]:
         axes[0].legend(loc="upper left", fontsize=7)
-    span = "whole run" if fit_start_s is None else f"t ≥ {fit_start_s:.3g} s"
+    span = _span(series.t_s, keep, start)
+    if fit_start_s is None and span.startswith("t ≥"):
+        span = "whole run"
     fig.suptitle(f"AMB force against control current ({span}) on the bearing-capacity curves")
     return save_png(fig, path)
 
@@ -333,6 +380,9 @@ def write_run_figures(series: TimeSeries, analysis: RunAnalysis, out_dir: str | 
             (out / name).unlink(missing_ok=True)
             first = str(exc).splitlines()[0] if str(exc) else ""
             skipped[name] = f"{type(exc).__name__}: {first}"
+        except BaseException:
+            (out / name).unlink(missing_ok=True)  # an abort leaves no half-written figure
+            raise
 
     disk1 = ("rotor.x_disk1", "rotor.y_disk1")
     if all(series.has(n) for n in disk1):

@@ -215,7 +215,9 @@ def _run(args: argparse.Namespace) -> int:
         runs = run_scenario(scenario, out, args.backend, show_progress=not args.no_progress,
                             realtime=args.realtime, stop=stop,
                             warn=lambda line: print(f"msds run: warning: {line}",
-                                                    file=sys.stderr), force=args.force)
+                                                    file=sys.stderr), force=args.force,
+                            notify=lambda line: print(f"msds run: {line}", file=sys.stderr,
+                                                      flush=True))
     status = 0
     for run in runs:
         s = run.summary
@@ -243,8 +245,18 @@ def _run(args: argparse.Namespace) -> int:
         if verdict["status"] in ("failed", "controller lost"):
             status = 1
     for run in runs:
-        files = ", ".join(["timeseries.csv", "summary.json", *run.summary.get("figures", [])])
+        post = run.summary.get("post_processing", {})
+        written, every = post.get("written", []), run.summary.get("timeseries", {}).get(
+            "csv_every", 1)
+        files = ", ".join(
+            [f"timeseries.csv{f' (every {every}th row)' * (every > 1)}"] * (
+                "timeseries.csv" in written) + ["summary.json", *run.summary.get("figures", [])]
+            + [f for f in written if f.endswith(".npz")])
         print(f"wrote {out}/{run.amb_model}/: {files}")
+        if post.get("state") == "aborted":
+            print(f"msds run: {post['aborted_by']}: post-processing of {run.amb_model} "
+                  f"aborted; missing: {', '.join(post['missing'])} (the summary says so)",
+                  file=sys.stderr)
     print(f"wrote {out}/summary.json ({len(runs)} of {len(scenario.info.amb_models)} AMB "
           "models run)")
     if stop.requested:

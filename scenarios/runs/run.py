@@ -28,7 +28,6 @@ import dataclasses
 import json
 import math
 import platform
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,8 +46,9 @@ from scenarios.cosim.realtime.pacer import (
 )
 from scenarios.cosim.system.description import SystemDescription, load_system
 from scenarios.cosim.udp.controller_handle import UDPControllerHandle
-from scenarios.runs.interruption import StopRequest
+from scenarios.runs.interruption import PostProcessingAborted, StopRequest
 from scenarios.runs.machine_stability import machine_stability
+from scenarios.runs.post_processing import CSV_ROW_LIMIT, PostProcessingLog, write_timeseries
 from scenarios.runs.results_folder import (
     WRITE_ERRNOS,
     ResultsFolder,
@@ -68,7 +68,8 @@ from scenarios.runs.units_setup import (
     start_speeds,
 )
 
-__all__ = ["ModelOutcome", "ModelRun", "prepare", "run_model", "run_scenario", "simulate"]
+__all__ = ["ModelOutcome", "ModelRun", "add_analysis", "base_summary", "prepare", "run_model",
+           "run_scenario", "simulate", "summarise"]
 
 
 @dataclass(frozen=True)
@@ -157,7 +158,11 @@ def simulate(scenario: Scenario, amb_model: str, backend: str, model: MSDSModel,
     try:
         cosim = CoSimulation(system, handles, operation_signals(scenario, model),
                              master_settings(scenario, model))
-        watch = stop.watching(cosim.request_stop) if stop else contextlib.nullcontext()
+        watch = contextlib.ExitStack()
+        if stop is not None:
+            watch.enter_context(stop.watching(cosim.request_stop))
+            if pacer is not None:
+                watch.enter_context(stop.watching(pacer.request_stop))
         with watch, paused_gc() if pacer is not None else contextlib.nullcontext():
             result = cosim.run(progress, pacer)
         stiffness = _stiffness(handles, system) if result.verdict.status != "failed" else {}
@@ -188,6 +193,15 @@ def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str
               result: MasterResult, stiffness: dict[str, dict[str, float]]
               ) -> tuple[dict[str, Any], RunAnalysis | None]:
     """The run's ``summary.json`` (plain JSON values) and its analysis (None if no speed)."""
+    summary = base_summary(scenario, model, amb_model, backend, result, stiffness)
+    return summary, add_analysis(summary, scenario, model, result)
+
+
+def base_summary(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str,
+                 result: MasterResult, stiffness: dict[str, dict[str, float]]
+                 ) -> dict[str, Any]:
+    """What ran and how it ended (settings, verdict, cost): no analysis of the record,
+    so it is written at once."""
     sim = scenario.simulation
     wi, ratio = start_speeds(scenario, model)
     wo = ratio * wi
@@ -217,6 +231,17 @@ def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str
         "steps": result.steps,
         "host": {"python": platform.python_version(), "machine": platform.machine()},
     }
+    return summary
+
+
+def add_analysis(summary: dict[str, Any], scenario: Scenario, model: MSDSModel,
+                 result: MasterResult) -> RunAnalysis | None:
+    """Add the record's ISO 14839-2 zones and analysis to ``summary``; return the
+    analysis (None if no speed)."""
+    sim = scenario.simulation
+    wi, ratio = start_speeds(scenario, model)
+    wo = ratio * wi
+    pid = controller_parameters(model, scenario)
     series = result.series
     clearance = sim.touchdown_clearance_ratio * model.amb.air_gap_m
     analysis = None
@@ -227,14 +252,15 @@ def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str
         series, clearance, steady_from_s=None if analysis is None else analysis.steady.fit_start_s)
     if analysis is not None:
         summary["analysis"] = analysis.to_dict()
-    return summary, analysis
+    return analysis
 
 
 def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
                  show_progress: bool = True, fmu_dir: Path | None = None,
                  realtime: bool = False, stop: StopRequest | None = None,
                  warn: Callable[[str], None] | None = None,
-                 force: bool = False) -> list[ModelRun]:
+                 force: bool = False,
+                 notify: Callable[[str], None] | None = None) -> list[ModelRun]:
     """Run every AMB model of a scenario and write the results (see module docstring).
 
     The run is written aside and replaces ``out_dir`` whole at the end
@@ -257,6 +283,10 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
         file, the current folder or not writable. After:
         :class:`~scenarios.runs.results_folder.ResultsWriteError` if the results could
         not be written (disk full, read-only); an earlier run in ``out_dir`` stays.
+    ``notify``: called with one line when a run's post-processing starts after an
+    interruption or on a record longer than
+    :data:`~scenarios.runs.post_processing.CSV_ROW_LIMIT` rows (a second signal then
+    aborts it: the summary says so and what is missing).
     """
     from amb_nmcm.capacity import bearing_capacity_curves
     from scenarios.runs.plausibility import plausibility_warnings
@@ -275,7 +305,8 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
         check_udp_addresses(system, scenario, warn)  # and so is a bad UDP address (or key)
         setting = _RunSetting(scenario, model, system, backend, show_progress, fmu_dir,
                               RealTimeSettings(scenario.simulation.step_s) if realtime
-                              else None, stop, bearing_capacity_curves(model.amb))
+                              else None, stop, bearing_capacity_curves(model.amb),
+                              notify)
         for amb_model in scenario.info.amb_models:
             if stop is not None and stop.requested:
                 break
@@ -314,36 +345,73 @@ class _RunSetting:
     pacing: RealTimeSettings | None
     stop: StopRequest | None
     curves: BearingCapacityCurves  # of the model's AMB, drawn in force_current.png
+    notify: Callable[[str], None] | None = None  # a line when a long post-processing starts
 
 
 def _run_one(setting: _RunSetting, amb_model: str, out_dir: Path,
              done: list[ModelRun]) -> ModelRun:
-    """One AMB model into ``out_dir/<amb_model>``; the summaries first."""
-    from scenarios.analysis.realtime_figure import FIGURE_NAME, plot_realtime_latency
-    from scenarios.analysis.run_figures import write_run_figures
+    """One AMB model into ``out_dir/<amb_model>``: the summary first (what ran, the
+    verdict, the signal that stopped it), then the post-processing, abortable by a
+    signal (:meth:`~scenarios.runs.interruption.StopRequest.aborting_post_processing`),
+    then the summary again with how the post-processing went."""
     from scenarios.runs.progress import progress_bar
 
-    scenario, model, system, backend = (setting.scenario, setting.model, setting.system,
-                                        setting.backend)
+    scenario, model, backend, stop = setting.scenario, setting.model, setting.backend, \
+        setting.stop
     pacing = setting.pacing
     label = f"{scenario.info.name} [{amb_model}, {backend}{', real time' * bool(pacing)}]"
     with progress_bar(scenario.simulation.n_steps, label, setting.show_progress) as bar:
-        outcome = simulate(scenario, amb_model, backend, model, system, bar.update_to,
-                           setting.fmu_dir, pacing, setting.stop)
+        outcome = simulate(scenario, amb_model, backend, model, setting.system, bar.update_to,
+                           setting.fmu_dir, pacing, stop)
         bar.update_to(outcome.result.steps)
+    signals_so_far = len(stop.received) if stop is not None else 0
     result = outcome.result
-    t0 = time.perf_counter()
-    summary, analysis = summarise(scenario, model, amb_model, backend, result,
-                                  outcome.stiffness)
+    summary = base_summary(scenario, model, amb_model, backend, result, outcome.stiffness)
+    if stop is not None and stop.requested:
+        summary["stopped_by_signal"] = stop.signal_name
     folder = out_dir / amb_model
     folder.mkdir(parents=True, exist_ok=True)
     if outcome.links:
         summary["links"] = outcome.links
     if outcome.realtime is not None:
         summary["realtime"] = outcome.realtime.to_dict()
-    summary["machine_stability"] = machine_stability(scenario, model)
+    summary["figures"] = []
     run = ModelRun(amb_model, backend, result, summary)
+    steps = ["analysis", "machine_stability", *(["realtime_figure"] * bool(outcome.pacer)),
+             "timeseries", "figures"]
+    log = PostProcessingLog(summary, steps)
     _write_summaries(folder, out_dir, [*done, run])  # before anything else
+    if setting.notify is not None and (stop is not None and stop.requested
+                                       or result.series.t_s.size > CSV_ROW_LIMIT):
+        setting.notify(f"post-processing {amb_model} ({result.series.t_s.size} rows; "
+                       f"{folder / 'summary.json'} written; Ctrl-C again aborts it)")
+    watch = (stop.aborting_post_processing(signals_so_far) if stop is not None
+             else contextlib.nullcontext())
+    try:
+        with watch:
+            _post_process(setting, outcome, summary, folder, log,
+                          lambda: _write_summaries(folder, out_dir, [*done, run]))
+    except PostProcessingAborted as abort:
+        log.aborted(abort.signal_name, folder)
+    else:
+        log.complete(folder)
+    _write_summaries(folder, out_dir, [*done, run])
+    return run
+
+
+def _post_process(setting: _RunSetting, outcome: ModelOutcome, summary: dict[str, Any],
+                  folder: Path, log: PostProcessingLog,
+                  write_summaries: Callable[[], None]) -> None:
+    """The steps of :func:`_run_one` after the first summary, each logged when done."""
+    from scenarios.analysis.realtime_figure import FIGURE_NAME, plot_realtime_latency
+    from scenarios.analysis.run_figures import write_run_figures
+
+    scenario, model, result = setting.scenario, setting.model, outcome.result
+    analysis = add_analysis(summary, scenario, model, result)
+    log.finished("analysis")
+    write_summaries()  # the numbers before the files
+    summary["machine_stability"] = machine_stability(scenario, model)
+    log.finished("machine_stability")
     skipped: dict[str, str] = {}
     if outcome.realtime is not None and outcome.pacer is not None:
         paced = slice(len(outcome.realtime.setup_us), outcome.pacer.steps)
@@ -352,22 +420,21 @@ def _run_one(setting: _RunSetting, amb_model: str, out_dir: Path,
                                   outcome.pacer.lateness_ns[paced], outcome.realtime,
                                   folder / FIGURE_NAME)
             summary["realtime"]["figure"] = FIGURE_NAME
+            summary["figures"].append(FIGURE_NAME)
         except (ValueError, OverflowError) as exc:
             skipped[FIGURE_NAME] = f"{type(exc).__name__}: {exc}"
-    result.series.write_csv(folder / "timeseries.csv")
-    figures = []
+        log.finished("realtime_figure")
+    summary["timeseries"] = write_timeseries(result.series, folder)
+    log.finished("timeseries")
     if analysis is not None:
         figures = write_run_figures(
             result.series, analysis, folder, capacity_curves=setting.curves,
             clearance_m=scenario.simulation.touchdown_clearance_ratio * model.amb.air_gap_m,
             current_limit_a=summary["controller"]["current_limit_a"], skipped=skipped)
-    summary["figures"] = [p.name for p in figures] + (
-        [FIGURE_NAME] if "figure" in summary.get("realtime", {}) else [])
+        summary["figures"] = [p.name for p in figures] + summary["figures"]
+    log.finished("figures")
     if skipped:
         summary["figures_skipped"] = skipped
-    summary["postprocessing_s"] = time.perf_counter() - t0
-    _write_summaries(folder, out_dir, [*done, run])
-    return run
 
 
 def _write_summaries(folder: Path, out_dir: Path, runs: list[ModelRun]) -> None:

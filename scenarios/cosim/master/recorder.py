@@ -15,7 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["INITIAL_ROWS", "RECORD_LIMIT_BYTES", "RecordTooLargeError", "Recorder", "TimeSeries"]
+__all__ = ["CSV_CHUNK_ROWS", "INITIAL_ROWS", "RECORD_LIMIT_BYTES", "RecordTooLargeError",
+           "Recorder", "TimeSeries"]
+
+#: Rows :meth:`TimeSeries.write_csv` formats at once.
+CSV_CHUNK_ROWS = 4096
 
 
 @dataclass(frozen=True)
@@ -60,16 +64,47 @@ class TimeSeries:
         """True when the channel was recorded."""
         return name in self.names
 
-    def write_csv(self, path: str | Path) -> None:
-        """Write ``t_s`` and every channel, header ``name (unit)``, full precision."""
+    def write_csv(self, path: str | Path, every: int = 1,
+                  chunk_rows: int = CSV_CHUNK_ROWS) -> int:
+        """Write ``t_s`` and every channel, header ``name (unit)``, full precision
+        (``repr``: each value reads back exactly), streamed in chunks of rows.
+
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file.
+        every : int
+            Write every ``every``-th row (the first, then each ``every``-th), >= 1.
+        chunk_rows : int
+            Rows formatted at once: the writer's memory is that of one chunk (a few
+            MB), not of the record, and a signal handler runs between two chunks.
+
+        Returns
+        -------
+        int
+            The rows written (the header apart).
+        """
+        if every < 1 or chunk_rows < 1:
+            raise ValueError(f"every and chunk_rows must be >= 1, got {every!r}, {chunk_rows!r}")
+        n = self.t_s.size
         with Path(path).open("w", newline="") as fh:
             writer = csv.writer(fh)
-            writer.writerow(["t (s)"] + [f"{n} ({u})" for n, u in zip(self.names, self.units,
+            writer.writerow(["t (s)"] + [f"{c} ({u})" for c, u in zip(self.names, self.units,
                                                                       strict=True)])
-            block = np.column_stack([self.t_s, self.values])
-            writer.writerows(block.tolist())
+            step = chunk_rows * every
+            for start in range(0, n, step):
+                rows = slice(start, min(start + step, n), every)
+                block = np.column_stack([self.t_s[rows], self.values[rows]])
+                writer.writerows(block.tolist())
+        return len(range(0, n, every))
 
-
+    def write_npz(self, path: str | Path) -> None:
+        """Write the whole record, binary and uncompressed (``numpy.load``: arrays
+        ``t_s`` (n,), ``values`` (n, channels), ``names``, ``units``); numpy writes the
+        arrays in chunks of 16 MiB."""
+        with Path(path).open("wb") as fh:
+            np.savez(fh, t_s=self.t_s, values=self.values, names=np.array(self.names),
+                     units=np.array(self.units))
 #: Rows the buffers start with (they double when full).
 INITIAL_ROWS = 8192
 #: Largest record a run may keep in memory (bytes): 4 GiB.

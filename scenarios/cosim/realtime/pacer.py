@@ -12,7 +12,9 @@ deadlines are absolute, so waiting never accumulates error). Before a step the p
 sleeps (``time.sleep``) until ``spin_s`` before the release and spins on the clock for
 the rest: a sleep alone overshoots by the kernel's timer slack (50 µs or more), the
 spin is exact to about a µs. A step released late starts at once: no step is dropped
-or repeated, being late is counted.
+or repeated, being late is counted. The sleep is sliced (at most :data:`SLEEP_SLICE_S`
+at a time) and ends at once after :meth:`RealTimePacer.request_stop` (a signal's stop
+request), so a run with a long step stops within a slice, not after h.
 
 Per step it records, into arrays allocated once for the whole run,
 
@@ -38,7 +40,11 @@ import numpy as np
 
 from scenarios.cosim.realtime.latency import percentiles_us
 
-__all__ = ["QUANTILES", "RealTimePacer", "RealTimeReport", "RealTimeSettings", "paused_gc"]
+__all__ = ["QUANTILES", "SLEEP_SLICE_S", "RealTimePacer", "RealTimeReport", "RealTimeSettings",
+           "paused_gc"]
+
+#: Longest single sleep of a pacer's wait (s): the bound on how late a stop request is seen.
+SLEEP_SLICE_S = 0.05
 
 #: The percentiles reported: median, 99th, 99.9th, max.
 QUANTILES = {"median": 0.5, "p99": 0.99, "p999": 0.999, "max": 1.0}
@@ -161,7 +167,13 @@ class RealTimePacer:
         self._t0_ns: int | None = None
         self._started_ns = 0
         self._end_ns = 0
+        self._stop = False
         self.steps = 0
+
+    def request_stop(self) -> None:
+        """End the present wait at once and wait no more (the run is stopping); safe to
+        call from a signal handler."""
+        self._stop = True
 
     def before_step(self, k: int) -> None:
         """Wait for the release of step k, T0 + (k - 1 - setup) h; a set-up step starts at
@@ -174,11 +186,13 @@ class RealTimePacer:
         if self._t0_ns is None:
             self._t0_ns = clock()
         release = self._t0_ns + round((j - 1) * self._h_ns)
-        ahead = release - clock()
-        if ahead > self._spin_ns:
-            time.sleep((ahead - self._spin_ns) * 1e-9)
+        wake = release - self._spin_ns
+        ahead = wake - clock()
+        while ahead > 0 and not self._stop:
+            time.sleep(min(ahead * 1e-9, SLEEP_SLICE_S))
+            ahead = wake - clock()
         now = clock()
-        while now < release:
+        while now < release and not self._stop:
             now = clock()
         self._started_ns = now
 
