@@ -3,7 +3,10 @@
 For each AMB model of the scenario, :func:`run_scenario` writes into
 ``<out>/<amb_model>/``:
 
-- ``timeseries.csv``: every recorded channel (``unit.variable (unit)``);
+- ``timeseries.csv``: every recorded channel (``unit.variable (unit)``), every row up
+  to :data:`~scenarios.runs.post_processing.CSV_ROW_LIMIT` rows, every k-th row of a
+  longer record (``timeseries`` in the summary says k);
+- ``timeseries.npz``: the whole record, binary (:mod:`scenarios.runs.post_processing`);
 - ``summary.json``: settings, verdict, steady-state amplitudes, the disk-1
   components m f_o ± n f_i, current peaks, k_i and k_s of each AMB, wall time, the
   ISO 14839-2 zone of each AMB (``iso14839_2``: peak displacement over the steady
@@ -18,16 +21,16 @@ For each AMB model of the scenario, :func:`run_scenario` writes into
 and ``<out>/summary.json`` with one entry per model. A unit over UDP adds its link
 counters and round-trip times to the summary (``links``). What was computed before
 a touchdown, a failure or an interruption is written too. The summaries are written
-first; the folder is replaced whole at the end (never a mix of two runs).
+first (what ran, the verdict, ``stopped_by_signal``), before the analysis; then the
+post-processing, which a signal aborts at once (the second Ctrl-C of an interrupted
+run): the summary then says ``post_processing.state = "aborted"`` and which steps are
+``missing``. The folder is replaced whole at the end (never a mix of two runs).
 """
 
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import json
-import math
-import platform
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,8 +38,6 @@ from typing import Any
 
 from amb_nmcm.capacity import BearingCapacityCurves
 from fmus.model_data.model import MSDSModel, load_model
-from scenarios.analysis.iso14839 import vibration_zones
-from scenarios.analysis.run_analysis import RunAnalysis, analyse_run
 from scenarios.cosim.master.co_simulation import CoSimulation, MasterResult, MasterSettings
 from scenarios.cosim.realtime.pacer import (
     RealTimePacer,
@@ -55,6 +56,7 @@ from scenarios.runs.results_folder import (
     set_aside_note,
     write_failure,
 )
+from scenarios.runs.run_summary import add_analysis, base_summary, summarise
 from scenarios.runs.scenario_digest import scenario_digest
 from scenarios.runs.scenario_file import Scenario
 from scenarios.runs.units_setup import (
@@ -65,7 +67,6 @@ from scenarios.runs.units_setup import (
     controller_parameters,
     open_units,
     operation_signals,
-    start_speeds,
 )
 
 __all__ = ["ModelOutcome", "ModelRun", "add_analysis", "base_summary", "prepare", "run_model",
@@ -187,72 +188,6 @@ def run_model(scenario: Scenario, amb_model: str, backend: str, model: MSDSModel
     """
     outcome = simulate(scenario, amb_model, backend, model, system, progress, fmu_dir)
     return outcome.result, outcome.stiffness
-
-
-def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str,
-              result: MasterResult, stiffness: dict[str, dict[str, float]]
-              ) -> tuple[dict[str, Any], RunAnalysis | None]:
-    """The run's ``summary.json`` (plain JSON values) and its analysis (None if no speed)."""
-    summary = base_summary(scenario, model, amb_model, backend, result, stiffness)
-    return summary, add_analysis(summary, scenario, model, result)
-
-
-def base_summary(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str,
-                 result: MasterResult, stiffness: dict[str, dict[str, float]]
-                 ) -> dict[str, Any]:
-    """What ran and how it ended (settings, verdict, cost): no analysis of the record,
-    so it is written at once."""
-    sim = scenario.simulation
-    wi, ratio = start_speeds(scenario, model)
-    wo = ratio * wi
-    pid = controller_parameters(model, scenario)
-    summary: dict[str, Any] = {
-        "scenario": scenario.info.name,
-        "scenario_file": scenario.source,
-        "backend": backend,
-        "amb_model": amb_model,
-        "coupling": sim.coupling,
-        "step_s": sim.step_s,
-        "stop_time_s": sim.stop_time_s,
-        "simulated_time_s": result.steps * sim.step_s,
-        "omega_inner_rad_s": wi,
-        "omega_outer_rad_s": wo,
-        "run_up_to_rad_s": scenario.operation.run_up_to_rad_s,
-        "f_inner_hz": abs(wi) / (2 * math.pi),
-        "f_outer_hz": abs(wo) / (2 * math.pi),
-        "load": {"disk": scenario.load.disk, "force_n": scenario.load.force_n,
-                 "direction_rad": scenario.load.direction_rad,
-                 "ramp_time_s": scenario.load.ramp_time_s},
-        "controller": dataclasses.asdict(pid),
-        "verdict": result.verdict.to_dict(),
-        "amb_stiffness_at_centre": stiffness,
-        "wall_time_s": result.wall_time_s,
-        "macro_step_us": result.macro_step_us,
-        "steps": result.steps,
-        "host": {"python": platform.python_version(), "machine": platform.machine()},
-    }
-    return summary
-
-
-def add_analysis(summary: dict[str, Any], scenario: Scenario, model: MSDSModel,
-                 result: MasterResult) -> RunAnalysis | None:
-    """Add the record's ISO 14839-2 zones and analysis to ``summary``; return the
-    analysis (None if no speed)."""
-    sim = scenario.simulation
-    wi, ratio = start_speeds(scenario, model)
-    wo = ratio * wi
-    pid = controller_parameters(model, scenario)
-    series = result.series
-    clearance = sim.touchdown_clearance_ratio * model.amb.air_gap_m
-    analysis = None
-    if wi != 0.0 and wo != 0.0 and series.t_s.size > 1:
-        analysis = analyse_run(series, abs(wi) / (2 * math.pi), abs(wo) / (2 * math.pi),
-                               scenario.analysis, current_limit_a=pid.current_limit_a)
-    summary["iso14839_2"] = vibration_zones(
-        series, clearance, steady_from_s=None if analysis is None else analysis.steady.fit_start_s)
-    if analysis is not None:
-        summary["analysis"] = analysis.to_dict()
-    return analysis
 
 
 def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,

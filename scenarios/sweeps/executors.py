@@ -23,6 +23,11 @@ all of them:
 (``host:pid``) and turns an exception into a one-line error, so a task's exception never
 has to be pickled back. :class:`SweepLoop` keeps a backend busy, retries, rebuilds a broken
 pool and writes each finished point through :class:`PointStore` (:func:`atomic_write_text`).
+
+Every wait of the parent is bounded and interruptible: it waits for the points in slices
+of :data:`POLL_S` (a Ctrl-C's KeyboardInterrupt ends a slice at once), for the points of
+a broken pool at most :data:`BROKEN_POOL_WAIT_S`, and for terminated workers at most
+:data:`TERMINATE_WAIT_S`; a worker checks its parent every :data:`PARENT_POLL_S`.
 """
 
 from __future__ import annotations
@@ -48,7 +53,8 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from scenarios.sweeps.point_spec import PointSpec
 
-__all__ = ["THREAD_ENV", "BrokenProcessPool", "DaskCluster", "InProcess", "Job",
+__all__ = ["BROKEN_POOL_WAIT_S", "POLL_S", "TERMINATE_WAIT_S", "THREAD_ENV", "BrokenProcessPool",
+           "DaskCluster", "InProcess", "Job",
            "LocalProcesses", "PointStore", "SweepLoop", "atomic_write_text", "call_task",
            "make_backend", "normalised_payload", "one_line_error", "traceback_text"]
 
@@ -56,7 +62,13 @@ __all__ = ["THREAD_ENV", "BrokenProcessPool", "DaskCluster", "InProcess", "Job",
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
               "NUMEXPR_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
 _MAX_ERROR_CHARS = 1000
-_POLL_S = 0.5       # wait granularity: keeps Ctrl-C prompt on every platform
+#: Longest single wait for a point to finish (s): keeps Ctrl-C prompt on every platform.
+POLL_S = 0.5
+#: Longest wait for the points of a pool that broke (a worker died) before they are
+#: failed and a new pool started (s).
+BROKEN_POOL_WAIT_S = 30.0
+#: Longest wait for the terminated workers of an aborted sweep to end (s).
+TERMINATE_WAIT_S = 5.0
 
 
 def one_line_error(exc: BaseException) -> str:
@@ -199,7 +211,7 @@ class LocalProcesses:
             for process in processes:
                 if process.is_alive():
                     process.terminate()
-            deadline = time.monotonic() + 5.0
+            deadline = time.monotonic() + TERMINATE_WAIT_S
             for process in processes:
                 process.join(max(0.0, deadline - time.monotonic()))
         finally:
@@ -384,11 +396,11 @@ class SweepLoop:
             while self.queue or self.flying:
                 broken = self._fill()
                 if not broken:
-                    done, _ = cf.wait(list(self.flying), timeout=_POLL_S,
+                    done, _ = cf.wait(list(self.flying), timeout=POLL_S,
                                       return_when=cf.FIRST_COMPLETED)
                     broken = self._settle(done)
                 if broken:      # a worker died: the pool fails all it had, then a new one
-                    rest, _ = cf.wait(list(self.flying), timeout=30.0)
+                    rest, _ = cf.wait(list(self.flying), timeout=BROKEN_POOL_WAIT_S)
                     self._settle(rest)
                     for future in list(self.flying):
                         self._settle_one(future, BrokenProcessPool("the pool did not answer"))
