@@ -250,9 +250,11 @@ def _run(args: argparse.Namespace) -> int:
             "csv_every", 1)
         files = ", ".join(
             [f"timeseries.csv{f' (every {every}th row)' * (every > 1)}"] * (
-                "timeseries.csv" in written) + ["summary.json", *run.summary.get("figures", [])]
-            + [f for f in written if f.endswith(".npz")])
+                "timeseries.csv" in written) + ["summary.json", *run.summary.get("figures", [])])
         print(f"wrote {out}/{run.amb_model}/: {files}")
+        if "timeseries.npz" in written:
+            print(f"wrote {out}/{run.amb_model}/timeseries.npz (the whole record, "
+                  f"{run.summary['timeseries']['rows']} rows)")
         if post.get("state") == "aborted":
             print(f"msds run: {post['aborted_by']}: post-processing of {run.amb_model} "
                   f"aborted; missing: {', '.join(post['missing'])} (the summary says so)",
