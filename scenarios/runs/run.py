@@ -3,7 +3,10 @@
 For each AMB model of the scenario, :func:`run_scenario` writes into
 ``<out>/<amb_model>/``:
 
-- ``timeseries.csv``: every recorded channel (``unit.variable (unit)``);
+- ``timeseries.csv``: every recorded channel (``unit.variable (unit)``), every row up
+  to :data:`~scenarios.runs.post_processing.CSV_ROW_LIMIT` rows, every k-th row of a
+  longer record (``timeseries`` in the summary says k);
+- ``timeseries.npz``: the whole record, binary (:mod:`scenarios.runs.post_processing`);
 - ``summary.json``: settings, verdict, steady-state amplitudes, the disk-1
   components m f_o ± n f_i, current peaks, k_i and k_s of each AMB, wall time, the
   ISO 14839-2 zone of each AMB (``iso14839_2``: peak displacement over the steady
@@ -20,17 +23,16 @@ counters and round-trip times to the summary (``links``); an external controller
 commands beyond the current limit, clamped by the master, are counted and named
 (``clamped_commands``). What was computed before
 a touchdown, a failure or an interruption is written too. The summaries are written
-first; the folder is replaced whole at the end (never a mix of two runs).
+first (what ran, the verdict, ``stopped_by_signal``), before the analysis; then the
+post-processing, which a signal aborts at once (the second Ctrl-C of an interrupted
+run): the summary then says ``post_processing.state = "aborted"`` and which steps are
+``missing``. The folder is replaced whole at the end (never a mix of two runs).
 """
 
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import json
-import math
-import platform
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,10 +40,7 @@ from typing import Any
 
 from amb_nmcm.capacity import BearingCapacityCurves
 from fmus.model_data.model import MSDSModel, load_model
-from scenarios.analysis.iso14839 import vibration_zones
-from scenarios.analysis.run_analysis import RunAnalysis, analyse_run
 from scenarios.cosim.master.co_simulation import CoSimulation, MasterResult, MasterSettings
-from scenarios.cosim.master.supervision import limit_cycle_verdict
 from scenarios.cosim.realtime.pacer import (
     RealTimePacer,
     RealTimeReport,
@@ -50,14 +49,16 @@ from scenarios.cosim.realtime.pacer import (
 )
 from scenarios.cosim.system.description import SystemDescription, load_system
 from scenarios.cosim.udp.controller_handle import UDPControllerHandle
-from scenarios.runs.interruption import StopRequest
+from scenarios.runs.interruption import PostProcessingAborted, StopRequest
 from scenarios.runs.machine_stability import machine_stability
+from scenarios.runs.post_processing import CSV_ROW_LIMIT, PostProcessingLog, write_timeseries
 from scenarios.runs.results_folder import (
     WRITE_ERRNOS,
     ResultsFolder,
     set_aside_note,
     write_failure,
 )
+from scenarios.runs.run_summary import add_analysis, base_summary, summarise
 from scenarios.runs.scenario_digest import scenario_digest
 from scenarios.runs.scenario_file import Scenario
 from scenarios.runs.units_setup import (
@@ -68,10 +69,10 @@ from scenarios.runs.units_setup import (
     controller_parameters,
     open_units,
     operation_signals,
-    start_speeds,
 )
 
-__all__ = ["ModelOutcome", "ModelRun", "prepare", "run_model", "run_scenario", "simulate"]
+__all__ = ["ModelOutcome", "ModelRun", "add_analysis", "base_summary", "prepare", "run_model",
+           "run_scenario", "simulate", "summarise"]
 
 
 @dataclass(frozen=True)
@@ -160,7 +161,11 @@ def simulate(scenario: Scenario, amb_model: str, backend: str, model: MSDSModel,
     try:
         cosim = CoSimulation(system, handles, operation_signals(scenario, model),
                              master_settings(scenario, model))
-        watch = stop.watching(cosim.request_stop) if stop else contextlib.nullcontext()
+        watch = contextlib.ExitStack()
+        if stop is not None:
+            watch.enter_context(stop.watching(cosim.request_stop))
+            if pacer is not None:
+                watch.enter_context(stop.watching(pacer.request_stop))
         with watch, paused_gc() if pacer is not None else contextlib.nullcontext():
             result = cosim.run(progress, pacer)
         stiffness = _stiffness(handles, system) if result.verdict.status != "failed" else {}
@@ -187,64 +192,12 @@ def run_model(scenario: Scenario, amb_model: str, backend: str, model: MSDSModel
     return outcome.result, outcome.stiffness
 
 
-def summarise(scenario: Scenario, model: MSDSModel, amb_model: str, backend: str,
-              result: MasterResult, stiffness: dict[str, dict[str, float]]
-              ) -> tuple[dict[str, Any], RunAnalysis | None]:
-    """The run's ``summary.json`` (plain JSON values) and its analysis (None if no speed)."""
-    sim = scenario.simulation
-    wi, ratio = start_speeds(scenario, model)
-    wo = ratio * wi
-    pid = controller_parameters(model, scenario)
-    summary: dict[str, Any] = {
-        "scenario": scenario.info.name,
-        "scenario_file": scenario.source,
-        "backend": backend,
-        "amb_model": amb_model,
-        "coupling": sim.coupling,
-        "step_s": sim.step_s,
-        "stop_time_s": sim.stop_time_s,
-        "simulated_time_s": result.steps * sim.step_s,
-        "omega_inner_rad_s": wi,
-        "omega_outer_rad_s": wo,
-        "run_up_to_rad_s": scenario.operation.run_up_to_rad_s,
-        "f_inner_hz": abs(wi) / (2 * math.pi),
-        "f_outer_hz": abs(wo) / (2 * math.pi),
-        "load": {"disk": scenario.load.disk, "force_n": scenario.load.force_n,
-                 "direction_rad": scenario.load.direction_rad,
-                 "ramp_time_s": scenario.load.ramp_time_s},
-        "controller": dataclasses.asdict(pid),
-        "verdict": result.verdict.to_dict(),
-        "amb_stiffness_at_centre": stiffness,
-        "wall_time_s": result.wall_time_s,
-        "macro_step_us": result.macro_step_us,
-        "steps": result.steps,
-        "host": {"python": platform.python_version(), "machine": platform.machine()},
-    }
-    if result.clamped_commands:  # an external controller beyond the limit, named
-        summary["clamped_commands"] = result.clamped_commands
-    series = result.series
-    clearance = sim.touchdown_clearance_ratio * model.amb.air_gap_m
-    analysis = None
-    if wi != 0.0 and wo != 0.0 and series.t_s.size > 1:
-        analysis = analyse_run(series, abs(wi) / (2 * math.pi), abs(wo) / (2 * math.pi),
-                               scenario.analysis, current_limit_a=pid.current_limit_a)
-    summary["iso14839_2"] = vibration_zones(
-        series, clearance, steady_from_s=None if analysis is None else analysis.steady.fit_start_s)
-    if analysis is not None:
-        summary["analysis"] = analysis.to_dict()
-        cycle = analysis.limit_cycle
-        if cycle is not None and result.verdict.status == "stable":
-            summary["verdict"] = limit_cycle_verdict(
-                *cycle, pid.current_limit_a, analysis.steady.fit_start_s,
-                analysis.steady.fit_stop_s).to_dict()
-    return summary, analysis
-
-
 def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
                  show_progress: bool = True, fmu_dir: Path | None = None,
                  realtime: bool = False, stop: StopRequest | None = None,
                  warn: Callable[[str], None] | None = None,
-                 force: bool = False) -> list[ModelRun]:
+                 force: bool = False,
+                 notify: Callable[[str], None] | None = None) -> list[ModelRun]:
     """Run every AMB model of a scenario and write the results (see module docstring).
 
     The run is written aside and replaces ``out_dir`` whole at the end
@@ -270,6 +223,10 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
         file, the current folder or not writable. After:
         :class:`~scenarios.runs.results_folder.ResultsWriteError` if the results could
         not be written (disk full, read-only); an earlier run in ``out_dir`` stays.
+    ``notify``: called with one line when a run's post-processing starts after an
+    interruption or on a record longer than
+    :data:`~scenarios.runs.post_processing.CSV_ROW_LIMIT` rows (a second signal then
+    aborts it: the summary says so and what is missing).
     """
     from amb_nmcm.capacity import bearing_capacity_curves
     from scenarios.runs.plausibility import check_before_run, plausibility_warnings
@@ -289,7 +246,8 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: str | None = None,
         check_udp_addresses(system, scenario, warn)  # and so is a bad UDP address (or key)
         setting = _RunSetting(scenario, model, system, backend, show_progress, fmu_dir,
                               RealTimeSettings(scenario.simulation.step_s) if realtime
-                              else None, stop, bearing_capacity_curves(model.amb))
+                              else None, stop, bearing_capacity_curves(model.amb),
+                              notify)
         for amb_model in scenario.info.amb_models:
             if stop is not None and stop.requested:
                 break
@@ -328,36 +286,73 @@ class _RunSetting:
     pacing: RealTimeSettings | None
     stop: StopRequest | None
     curves: BearingCapacityCurves  # of the model's AMB, drawn in force_current.png
+    notify: Callable[[str], None] | None = None  # a line when a long post-processing starts
 
 
 def _run_one(setting: _RunSetting, amb_model: str, out_dir: Path,
              done: list[ModelRun]) -> ModelRun:
-    """One AMB model into ``out_dir/<amb_model>``; the summaries first."""
-    from scenarios.analysis.realtime_figure import FIGURE_NAME, plot_realtime_latency
-    from scenarios.analysis.run_figures import write_run_figures
+    """One AMB model into ``out_dir/<amb_model>``: the summary first (what ran, the
+    verdict, the signal that stopped it), then the post-processing, abortable by a
+    signal (:meth:`~scenarios.runs.interruption.StopRequest.aborting_post_processing`),
+    then the summary again with how the post-processing went."""
     from scenarios.runs.progress import progress_bar
 
-    scenario, model, system, backend = (setting.scenario, setting.model, setting.system,
-                                        setting.backend)
+    scenario, model, backend, stop = setting.scenario, setting.model, setting.backend, \
+        setting.stop
     pacing = setting.pacing
     label = f"{scenario.info.name} [{amb_model}, {backend}{', real time' * bool(pacing)}]"
     with progress_bar(scenario.simulation.n_steps, label, setting.show_progress) as bar:
-        outcome = simulate(scenario, amb_model, backend, model, system, bar.update_to,
-                           setting.fmu_dir, pacing, setting.stop)
+        outcome = simulate(scenario, amb_model, backend, model, setting.system, bar.update_to,
+                           setting.fmu_dir, pacing, stop)
         bar.update_to(outcome.result.steps)
+    signals_so_far = len(stop.received) if stop is not None else 0
     result = outcome.result
-    t0 = time.perf_counter()
-    summary, analysis = summarise(scenario, model, amb_model, backend, result,
-                                  outcome.stiffness)
+    summary = base_summary(scenario, model, amb_model, backend, result, outcome.stiffness)
+    if stop is not None and stop.requested:
+        summary["stopped_by_signal"] = stop.signal_name
     folder = out_dir / amb_model
     folder.mkdir(parents=True, exist_ok=True)
     if outcome.links:
         summary["links"] = outcome.links
     if outcome.realtime is not None:
         summary["realtime"] = outcome.realtime.to_dict()
-    summary["machine_stability"] = machine_stability(scenario, model)
+    summary["figures"] = []
     run = ModelRun(amb_model, backend, result, summary)
+    steps = ["analysis", "machine_stability", *(["realtime_figure"] * bool(outcome.pacer)),
+             "timeseries", "figures"]
+    log = PostProcessingLog(summary, steps)
     _write_summaries(folder, out_dir, [*done, run])  # before anything else
+    if setting.notify is not None and (stop is not None and stop.requested
+                                       or result.series.t_s.size > CSV_ROW_LIMIT):
+        setting.notify(f"post-processing {amb_model} ({result.series.t_s.size} rows; "
+                       f"{folder / 'summary.json'} written; Ctrl-C again aborts it)")
+    watch = (stop.aborting_post_processing(signals_so_far) if stop is not None
+             else contextlib.nullcontext())
+    try:
+        with watch:
+            _post_process(setting, outcome, summary, folder, log,
+                          lambda: _write_summaries(folder, out_dir, [*done, run]))
+    except PostProcessingAborted as abort:
+        log.aborted(abort.signal_name, folder)
+    else:
+        log.complete(folder)
+    _write_summaries(folder, out_dir, [*done, run])
+    return run
+
+
+def _post_process(setting: _RunSetting, outcome: ModelOutcome, summary: dict[str, Any],
+                  folder: Path, log: PostProcessingLog,
+                  write_summaries: Callable[[], None]) -> None:
+    """The steps of :func:`_run_one` after the first summary, each logged when done."""
+    from scenarios.analysis.realtime_figure import FIGURE_NAME, plot_realtime_latency
+    from scenarios.analysis.run_figures import write_run_figures
+
+    scenario, model, result = setting.scenario, setting.model, outcome.result
+    analysis = add_analysis(summary, scenario, model, result)
+    log.finished("analysis")
+    write_summaries()  # the numbers before the files
+    summary["machine_stability"] = machine_stability(scenario, model)
+    log.finished("machine_stability")
     skipped: dict[str, str] = {}
     if outcome.realtime is not None and outcome.pacer is not None:
         paced = slice(len(outcome.realtime.setup_us), outcome.pacer.steps)
@@ -366,22 +361,21 @@ def _run_one(setting: _RunSetting, amb_model: str, out_dir: Path,
                                   outcome.pacer.lateness_ns[paced], outcome.realtime,
                                   folder / FIGURE_NAME)
             summary["realtime"]["figure"] = FIGURE_NAME
+            summary["figures"].append(FIGURE_NAME)
         except (ValueError, OverflowError) as exc:
             skipped[FIGURE_NAME] = f"{type(exc).__name__}: {exc}"
-    result.series.write_csv(folder / "timeseries.csv")
-    figures = []
+        log.finished("realtime_figure")
+    summary["timeseries"] = write_timeseries(result.series, folder)
+    log.finished("timeseries")
     if analysis is not None:
         figures = write_run_figures(
             result.series, analysis, folder, capacity_curves=setting.curves,
             clearance_m=scenario.simulation.touchdown_clearance_ratio * model.amb.air_gap_m,
             current_limit_a=summary["controller"]["current_limit_a"], skipped=skipped)
-    summary["figures"] = [p.name for p in figures] + (
-        [FIGURE_NAME] if "figure" in summary.get("realtime", {}) else [])
+        summary["figures"] = [p.name for p in figures] + summary["figures"]
+    log.finished("figures")
     if skipped:
         summary["figures_skipped"] = skipped
-    summary["postprocessing_s"] = time.perf_counter() - t0
-    _write_summaries(folder, out_dir, [*done, run])
-    return run
 
 
 def _write_summaries(folder: Path, out_dir: Path, runs: list[ModelRun]) -> None:
