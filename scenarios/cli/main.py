@@ -46,9 +46,11 @@ prints an error's whole traceback chain (its cause) instead of the line.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 from fmus.model_data.model import load_model
@@ -415,7 +417,7 @@ def main(argv: list[str] | None = None) -> int:
                 "masters": _masters, "integrator": _integrator,
                 "controller-server": _controller_server, "controller-key": _controller_key,
                 "fem": fem_command, "sensitivity": sensitivity_command}
-    with debug_logging(args.debug):
+    with debug_logging(args.debug), _sigterm_as_interrupt():
         try:
             return commands[args.command](args)
         except (ModelFileError, ValueError) as exc:
@@ -434,13 +436,42 @@ def main(argv: list[str] | None = None) -> int:
             report_error(f"msds {args.command}: error: cannot write{where}: "
                          f"{exc.strerror or exc}", exc, args.debug)
             return 2
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
+            by = "SIGTERM" if isinstance(exc, _Terminated) else "SIGINT"
             if args.command in ("sweep", "paper"):
-                print("msds: interrupted; every finished point is kept in the output's "
-                      "points/ folder, run the same command again to resume", file=sys.stderr)
+                print(f"msds {args.command}: stopped by {by}; every finished point is kept "
+                      "in the output's points/ folder, run the same command again to resume",
+                      file=sys.stderr)
             else:
-                print(f"msds {args.command}: interrupted", file=sys.stderr)
-            return 130
+                print(f"msds {args.command}: stopped by {by}", file=sys.stderr)
+            return 143 if by == "SIGTERM" else 130
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the command is, as Ctrl-C would be."""
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM ends a command as Ctrl-C does (its ``finally`` blocks run: a results
+    folder's manifest says it is not complete), exit 143; commands that handle signals
+    themselves (``run``, ``build``, ``controller-server``) put their own handler in for
+    their duration. Main thread only."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminated(_signum: int, _frame: object) -> None:
+        raise _Terminated
+
+    previous = signal.signal(signal.SIGTERM, terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":
