@@ -5,7 +5,9 @@
  * (scenarios/cosim/master/exchange_schedule.py: rows (operation, unit), the one
  * definition of Gauss-Seidel and Jacobi) and maps each operation to FMI: gather the
  * unit's inputs from the bus and fmi2SetReal, fmi2DoStep, fmi2GetReal of its outputs
- * into the bus, or end the step if those outputs are not finite.
+ * into the bus, or end the step if those outputs are not finite; an external
+ * controller's current commands are clipped to the limit as they are read
+ * (scenarios/cosim/master/command_limit.py, the same rule) and counted.
  * The FMUs' functions are the ones fmpy loaded (their addresses); the arrays are the
  * master's (the bus, the ports' value references and buffers). Built by
  * scenarios/cosim/fmi/exchange.py with gcc.
@@ -28,6 +30,12 @@ typedef struct {
     size_t n_out;
     const fmi2ValueReference *out_vr;
     double *out_values;        /* the output port's buffer (a view of the bus) */
+    size_t n_clip;             /* outputs clipped to +-clip_limit (0: none) */
+    const intptr_t *clip_at;   /* their positions in out_values */
+    double clip_limit;         /* the current limit (A) */
+    int64_t *clip_counts;      /* per clipped output: commands clipped so far */
+    double *clip_largest;      /* per clipped output: the largest |command| (A) */
+    double *clip_first_t;      /* the time of the first clip (s; NaN: none yet) */
 } msds_unit;
 
 /* The schedule's operations (exchange_schedule.py); *failed_call is one of the first
@@ -41,6 +49,20 @@ static int set_inputs(msds_unit *u, const double *bus) {
 
 static int get_outputs(msds_unit *u) {
     return u->n_out ? u->get_real(u->component, u->out_vr, u->n_out, u->out_values) : fmi2OK;
+}
+
+/* A finite command beyond the limit is set to the limit with its sign; NaN and inf are
+ * left for the supervision (the run ends diverged). */
+static void clip_commands(msds_unit *u, double t) {
+    for (size_t m = 0; m < u->n_clip; m++) {
+        double *v = &u->out_values[u->clip_at[m]];
+        double magnitude = fabs(*v);
+        if (!isfinite(*v) || magnitude <= u->clip_limit) continue;
+        if (isnan(*u->clip_first_t)) *u->clip_first_t = t;
+        u->clip_counts[m] += 1;
+        if (magnitude > u->clip_largest[m]) u->clip_largest[m] = magnitude;
+        *v = copysign(u->clip_limit, *v);
+    }
 }
 
 static int outputs_finite(const msds_unit *u) {
@@ -72,6 +94,7 @@ int msds_exchange(msds_unit *units, const int32_t *schedule, int n_ops, const do
             *failed_call = op;
             return status;
         }
+        if (op == MSDS_GET_OUTPUTS && u->n_clip) clip_commands(u, t + h);
     }
     return worst;
 }

@@ -47,7 +47,10 @@ class _Unit(ctypes.Structure):
                 ("n_in", ctypes.c_size_t), ("in_vr", ctypes.c_void_p),
                 ("gather", ctypes.c_void_p), ("in_values", ctypes.c_void_p),
                 ("n_out", ctypes.c_size_t), ("out_vr", ctypes.c_void_p),
-                ("out_values", ctypes.c_void_p)]
+                ("out_values", ctypes.c_void_p), ("n_clip", ctypes.c_size_t),
+                ("clip_at", ctypes.c_void_p), ("clip_limit", ctypes.c_double),
+                ("clip_counts", ctypes.c_void_p), ("clip_largest", ctypes.c_void_p),
+                ("clip_first_t", ctypes.c_void_p)]
 
 
 def _cache_folders() -> list[Path]:
@@ -103,11 +106,16 @@ class FMIExchange:
         The step's operations ``(operation, unit)``
         (:func:`~scenarios.cosim.master.exchange_schedule.exchange_schedule`; units are
         positions in ``handles``).
+    clip : tuple (position, CommandLimit, offset), optional
+        The external controller's position in ``handles``, its
+        :class:`~scenarios.cosim.master.command_limit.CommandLimit` (its counts are
+        updated in place) and the bus column of its first output: its commands are
+        clipped in C as the master's Python loop clips them.
     """
 
     def __init__(self, lib: ctypes.CDLL, handles: list[Any], inputs: list[Any],
                  outputs: list[Any], gathers: list[np.ndarray], bus: np.ndarray,
-                 schedule: np.ndarray) -> None:
+                 schedule: np.ndarray, clip: tuple[int, Any, int] | None = None) -> None:
         self._call = lib.msds_exchange
         self.handles = handles
         schedule = np.ascontiguousarray(schedule, dtype=np.int32)
@@ -131,6 +139,18 @@ class FMIExchange:
             unit.in_vr, unit.gather = port_in.vr.ctypes.data, gather.ctypes.data
             unit.in_values = port_in.values.ctypes.data
             unit.out_vr, unit.out_values = port_out.vr.ctypes.data, port_out.values.ctypes.data
+        self._clip_limit = None
+        if clip is not None:
+            position, limit, offset = clip
+            at = np.ascontiguousarray(limit.columns - offset, dtype=np.intp)
+            self._first_t = np.full(1, np.nan)
+            self._clip_limit = limit
+            self._keep += [at, limit.counts, limit.largest_a, self._first_t]
+            unit = self._units[position]
+            unit.n_clip, unit.clip_at, unit.clip_limit = at.size, at.ctypes.data, limit.limit_a
+            unit.clip_counts = limit.counts.ctypes.data
+            unit.clip_largest = limit.largest_a.ctypes.data
+            unit.clip_first_t = self._first_t.ctypes.data
         self._bus = bus.ctypes.data
         self._failed_unit, self._failed_call = ctypes.c_int(-1), ctypes.c_int(-1)
         self._refs = (ctypes.byref(self._failed_unit), ctypes.byref(self._failed_call))
@@ -140,6 +160,8 @@ class FMIExchange:
         handle's :class:`~scenarios.cosim.handles.unit_handle.UnitCallError`."""
         status = self._call(self._units, self._schedule, self._n_ops, self._bus, t, h,
                             *self._refs)
+        if self._clip_limit is not None and np.isnan(self._clip_limit.first_time_s):
+            self._clip_limit.first_time_s = float(self._first_t[0])
         if status > 1:
             handle = self.handles[self._failed_unit.value]
             handle.time_s = t

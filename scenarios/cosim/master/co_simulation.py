@@ -192,17 +192,20 @@ class CoSimulation:
             for op, u in ((op, settings.order[j]) for op, j in self._schedule.tolist())]
         #: an external controller's commands clipped to the limit (None: all built-in)
         self.command_limit = self._command_limit()
-        #: every unit an FMU: the exchange of a step in one C call (None: Python's loop;
-        #: so too with an external controller, whose commands the master clips)
+        #: every unit an FMU: the exchange of a step in one C call (None: Python's loop),
+        #: an external controller's commands clipped there too
         self._exchange: FMIExchange | None = None
-        lib = exchange_library() if self.command_limit is None and all(
+        lib = exchange_library() if all(
             isinstance(handles[u], FMUHandle) for u in settings.order) else None
         if lib is not None:
             order = settings.order
+            limit = self.command_limit
+            clip = None if limit is None else (
+                list(order).index(limit.unit), limit, self._offsets[limit.unit])
             self._exchange = FMIExchange(
                 lib, [handles[u] for u in order], [self.inputs[u] for u in order],
                 [self.outputs[u] for u in order], [self._gather_index[u] for u in order],
-                self._bus, self._schedule)
+                self._bus, self._schedule, clip)
 
     def _command_limit(self) -> CommandLimit | None:
         """The clip of the current outputs of the supervised controller when it is not

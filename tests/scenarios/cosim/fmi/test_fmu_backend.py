@@ -94,6 +94,45 @@ def test_the_c_exchange_is_the_python_loop_bit_for_bit(fmu_dir, coupling):
     assert np.array_equal(c.series.values, python.series.values)
 
 
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_the_c_exchange_clips_an_external_controller_as_the_python_loop(fmu_dir, coupling):
+    """U_big on the FMU backend: the controller FMU stands for a vendor's (the system
+    description names another file) and the master's limit is below what it sends; the
+    C exchange clips and counts its commands exactly as the Python loop does."""
+    import dataclasses
+
+    from scenarios.cosim.master.co_simulation import CoSimulation
+    from scenarios.runs.run import master_settings
+    from scenarios.runs.units_setup import close_all, open_units, operation_signals
+
+    sc = scenario_from(amb_models=["linear"], stop_time_s=0.03, coupling=coupling,
+                       load={"force_n": 400.0, "ramp_time_s": 0.01})
+    model, system = prepare(sc)
+    units = dict(system.units)
+    units["controller"] = dataclasses.replace(units["controller"], fmu="/vendor/Board.fmu")
+    vendor = dataclasses.replace(system, units=units)
+    settings = dataclasses.replace(master_settings(sc, model), current_limit_a=1.0)
+    results, reports = [], []
+    for use_c in (True, False):
+        handles = open_units(system, sc, model, "linear", "fmu", fmu_dir)
+        try:
+            cosim = CoSimulation(vendor, handles, operation_signals(sc, model), settings)
+            assert cosim.command_limit is not None and cosim._exchange is not None
+            if not use_c:
+                cosim._exchange = None
+            results.append(cosim.run())
+            reports.append(cosim.command_limit.report())
+        finally:
+            close_all(handles)
+    (c, python), (c_report, python_report) = results, reports
+    assert c_report["total"] > 100  # the 400 N load asks for more than 1 A
+    assert c_report == python_report
+    assert c.verdict == python.verdict and c.steps == python.steps
+    assert np.array_equal(c.series.values, python.series.values)
+    currents = [k for k, n in enumerate(c.series.names) if n.startswith("controller.i_")]
+    assert np.abs(c.series.values[:, currents]).max() == 1.0
+
+
 def test_controller_swapped_for_a_vendor_fmu_through_the_name_mapping(fmu_dir, fixture_fmus):
     """Another FMU with other variable names replaces the controller via the scenario's
     mapping; the run is the built-in controller's to 1e-12."""
