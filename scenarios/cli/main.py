@@ -60,8 +60,19 @@ from scenarios.cli.error_output import debug_logging, report_error
 __all__ = ["main"]
 
 
+def _version() -> str:
+    """The installed distribution's version (``pyproject.toml``), or "unknown"."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("msds-cosim")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="msds", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--version", action="version", version=f"msds {_version()}")
     parser.add_argument("--debug", action="store_true",
                         help="on an error, print its whole traceback chain (its cause) "
                         "instead of one line; log the traceback of a unit's error that "

@@ -20,29 +20,26 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from amb_nmcm.capacity import bearing_capacity_curves  # noqa: E402
-from amb_nmcm.capacity_plot import plot_bearing_capacity  # noqa: E402
-from amb_nmcm.force_law import linearize, make_force_law  # noqa: E402
-from amb_nmcm.linear_law import linear_coefficients  # noqa: E402
-from controller.closed_loop import (  # noqa: E402
+from amb_nmcm.capacity import bearing_capacity_curves
+from amb_nmcm.capacity_plot import plot_bearing_capacity
+from amb_nmcm.force_law import linearize, make_force_law
+from amb_nmcm.linear_law import linear_coefficients
+from controller.closed_loop import (
     ConventionalMSDS,
     stability_over_speed,
     unbalance_response,
 )
-from controller.sampled_loop import sampled_loop_stability  # noqa: E402
-from controller.sampled_machine import sampled_unbalance_response  # noqa: E402
-from fmus.model_data.model import MSDSModel  # noqa: E402
-from rotor_fe.assembly import RotorSystem, assemble  # noqa: E402
-from rotor_fe.campbell_plot import campbell_figure  # noqa: E402
-from rotor_fe.modal import campbell, modal_analysis  # noqa: E402
-from scenarios.analysis.harmonics import fit_harmonics  # noqa: E402
-from scenarios.studies.monolithic import MonolithicSettings, run_conventional_monolithic  # noqa: E402
+from controller.sampled_loop import sampled_loop_stability
+from controller.sampled_machine import sampled_unbalance_response
+from fmus.model_data.model import MSDSModel
+from rotor_fe.assembly import RotorSystem, assemble
+from rotor_fe.campbell_plot import campbell_figure
+from rotor_fe.modal import campbell, modal_analysis
+from scenarios.analysis.harmonics import fit_harmonics
+from scenarios.studies.monolithic import MonolithicSettings, run_conventional_monolithic
 
 __all__ = ["ReportSettings", "write_physics_report"]
 
