@@ -17,4 +17,44 @@ listed before it (a test in ``tests/test_layering.py`` enforces it):
 
 Below all of them: :mod:`fmus` (the units) and the physics packages; none of those
 imports :mod:`scenarios`.
+
+The public Python API is imported from here (and only what :data:`__all__` lists is
+promised; everything below stays importable)::
+
+    from scenarios import load_scenario, run, export_ssp, build_fmus
+
+    result = run(load_scenario("scenarios/fig9_unloaded.toml"), "out/fig9")
+    result["nmcm"].channel("rotor.x_disk1")  # m
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: The public Python API: name -> the module that defines it. Imported on first use
+#: (PEP 562), so ``import scenarios`` stays cheap and sets nothing up.
+_PUBLIC = {
+    "load_scenario": "scenarios.runs.scenario_file",
+    "Scenario": "scenarios.runs.scenario_file",
+    "run": "scenarios.runs.run_result",
+    "RunResult": "scenarios.runs.run_result",
+    "ModelResult": "scenarios.runs.run_result",
+    "StopRequest": "scenarios.runs.interruption",
+    "export_ssp": "scenarios.runs.ssp_export",
+    "build_fmus": "fmus.build",
+    "build_standalone_fmus": "fmus.standalone.build",
+}
+
+__all__ = sorted(_PUBLIC)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _PUBLIC:
+        raise AttributeError(f"module 'scenarios' has no attribute {name!r}; the public "
+                             f"API is: {', '.join(__all__)}")
+    return getattr(importlib.import_module(_PUBLIC[name]), name)
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])
