@@ -42,6 +42,8 @@ _PUBLIC = {
     "ModelResult": "scenarios.runs.run_result",
     "StopRequest": "scenarios.runs.interruption",
     "export_ssp": "scenarios.runs.ssp_export",
+    "sweep": "scenarios.studies.parameter_sweep",
+    "SweepResult": "scenarios.studies.parameter_sweep",
     "build_fmus": "fmus.build",
     "build_standalone_fmus": "fmus.standalone.build",
 }

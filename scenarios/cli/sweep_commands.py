@@ -105,51 +105,27 @@ def _print_set_aside(folder: Any) -> None:
 
 
 def sweep_command(args: argparse.Namespace) -> int:
-    """``msds sweep``."""
-    from scenarios.runs.scenario_file import load_scenario
-    from scenarios.studies.paper_results import sweep_figures, sweep_table_columns
-    from scenarios.studies.paper_tasks import paper_task
-    from scenarios.sweeps.engine import (
-        PointSpec,
-        run_points,
-        write_results_json,
-        write_results_table,
-    )
-    from scenarios.sweeps.point import point_key, point_payload, scenario_digest, scenario_with
+    """``msds sweep`` (:func:`scenarios.studies.parameter_sweep.sweep`)."""
+    from scenarios.runs.results_folder import set_aside_note
+    from scenarios.studies.parameter_sweep import sweep
 
-    scenario = load_scenario(args.scenario)
-    values = parse_values(args.values)
-    for v in values:  # refuse a bad name or value before anything runs
-        scenario_with(scenario, {args.param: v})
-    models = tuple(args.models or scenario.info.amb_models)
-    points = []
-    digest = scenario_digest(args.scenario)
-    for m in models:
-        for v in values:
-            payload = point_payload(args.scenario, {args.param: v}, m, args.backend,
-                                    digest=digest)
-            payload["kind"] = "point"
-            points.append(PointSpec(point_key({args.param: v}, m), payload))
-    out = args.out or Path("out") / f"sweep_{scenario.info.name}_{args.param}"
-    with _results_folder(args, out, digest) as folder:  # before any point runs
-        _print_set_aside(folder)
-        t0 = time.perf_counter()
-        outcome = run_points(points, paper_task, out, workers=args.workers,
-                             scheduler=args.scheduler, progress=not args.no_progress,
-                             label=f"sweep {args.param}")
-        records = {p.key: outcome.records[p.key] for p in points}
-        write_results_table(records, out / "results.csv", sweep_table_columns)
-        write_results_json(records, out / "results.json")
-        figures = sweep_figures(list(records.values()), args.param, models, out)
-    print(f"{len(points)} points: {outcome.ran} run, {outcome.skipped} found on disk, "
-          f"{len(outcome.failed)} failed ({time.perf_counter() - t0:.1f} s)")
-    if outcome.earlier:
-        print(f"  {outcome.earlier} points of an earlier version of the scenario, model, "
+    t0 = time.perf_counter()
+    done = sweep(args.scenario, args.param, parse_values(args.values), models=args.models,
+                 out_dir=args.out, workers=args.workers, scheduler=args.scheduler,
+                 backend=args.backend, progress=not args.no_progress, force=args.force,
+                 command=" ".join(["msds", *args.argv]))
+    out = done.out_dir
+    if done.set_aside is not None:
+        print(set_aside_note(out, done.set_aside))
+    print(f"{len(done.records)} points: {done.ran} run, {done.skipped} found on disk, "
+          f"{len(done.failed)} failed ({time.perf_counter() - t0:.1f} s)")
+    if done.earlier:
+        print(f"  {done.earlier} points of an earlier version of the scenario, model, "
               f"system or code ignored (kept in {out}/points/earlier/)")
-    for key in outcome.failed:
-        print(f"  failed: {key}: {records[key]['error']}")
+    for key in done.failed:
+        print(f"  failed: {key}: {done.records[key]['error']}")
     print(f"wrote {out}/: results.csv, results.json, points/*.json, "
-          + ", ".join(p.name for p in figures))
+          + ", ".join(p.name for p in done.figures))
     return 0
 
 
