@@ -1,8 +1,23 @@
-"""Build small in-memory scenarios for the tests."""
+"""Build small scenarios for the tests: in memory, or as edited copies of a scenario file."""
 
 from pathlib import Path
 
-from scenarios.runs.scenario_file import parse_scenario
+from fmus.model_data.records import DEFAULT_MODEL_FILE
+from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE, parse_scenario
+
+
+def scenario_file_from(folder, changes=(), base=DEFAULT_SCENARIO_FILE, name="case.toml",
+                       model=DEFAULT_MODEL_FILE, extra=""):
+    """A copy of the scenario file ``base`` as ``folder/name``: each ``(old, new)`` of
+    ``changes`` replaced (``old`` must occur), the model named by its absolute path
+    (``model``; the copy is not beside the model files), ``extra`` TOML appended."""
+    text = Path(base).read_text()
+    for old, new in changes:
+        assert old in text, old
+        text = text.replace(old, new)
+    path = Path(folder) / name
+    path.write_text(text.replace('model = ""', f'model = "{model}"') + extra)
+    return path
 
 
 def scenario_from(amb_models=("linear",), step_s=2.5e-5, stop_time_s=0.05, coupling="gauss-seidel",

@@ -5,9 +5,8 @@ import zipfile
 
 import pytest
 
-from fmus.model_data.records import DEFAULT_MODEL_FILE
 from scenarios.cli.main import main
-from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE
+from tests.scenarios.scenario_builders import scenario_file_from
 
 SUMMARY_KEYS = {"backend", "amb_model", "step_s", "stop_time_s", "omega_inner_rad_s",
                 "omega_outer_rad_s", "load", "verdict", "amb_stiffness_at_centre",
@@ -17,14 +16,7 @@ FIGURES = ("disk1_time_history.png", "orbits.png", "disk1_spectrum.png",
 
 
 def _scenario(tmp_path, text_changes):
-    text = DEFAULT_SCENARIO_FILE.read_text()
-    for old, new in text_changes:
-        assert old in text
-        text = text.replace(old, new)
-    text = text.replace('model = ""', f'model = "{DEFAULT_MODEL_FILE}"')
-    path = tmp_path / "case.toml"
-    path.write_text(text)
-    return path
+    return scenario_file_from(tmp_path, text_changes)
 
 
 def test_run_writes_series_summary_and_figures(tmp_path, capsys):

@@ -16,23 +16,17 @@ from pathlib import Path
 import pytest
 
 from fmus.controller_unit import ControllerUnit
-from fmus.model_data.records import DEFAULT_MODEL_FILE
 from scenarios.cli.main import main
 from scenarios.cosim.handles.unit_handle import NativeHandle, UnitCallError, cause_line
 from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE
 from scenarios.sweeps.engine import PointSpec, run_points
+from tests.scenarios.scenario_builders import scenario_file_from
 
 
 def _short_case(tmp_path: Path) -> Path:
-    text = DEFAULT_SCENARIO_FILE.read_text()
-    for old, new in [("stop_time_s = 3.0", "stop_time_s = 0.01"),
-                     ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]'),
-                     ('model = ""', f'model = "{DEFAULT_MODEL_FILE}"')]:
-        assert old in text
-        text = text.replace(old, new)
-    path = tmp_path / "case.toml"
-    path.write_text(text)
-    return path
+    return scenario_file_from(tmp_path, [
+        ("stop_time_s = 3.0", "stop_time_s = 0.01"),
+        ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')])
 
 
 def _broken_controller_step(self, time_s: float, step_s: float) -> None:

@@ -11,21 +11,16 @@ import sys
 import time
 from pathlib import Path
 
-from fmus.model_data.records import DEFAULT_MODEL_FILE
 from scenarios.runs.results_folder import MANIFEST
-from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE
+from tests.scenarios.scenario_builders import scenario_file_from
 
 ROOT = Path(__file__).resolve().parents[3]
 
 
 def test_sigterm_during_a_sweep_keeps_its_points_and_says_it_stopped(tmp_path):
-    scenario = tmp_path / "short.toml"
-    text = DEFAULT_SCENARIO_FILE.read_text()
-    for old, new in (("stop_time_s = 3.0", "stop_time_s = 0.4"),
-                     ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')):
-        assert old in text
-        text = text.replace(old, new)
-    scenario.write_text(text.replace('model = ""', f'model = "{DEFAULT_MODEL_FILE}"'))
+    scenario = scenario_file_from(tmp_path, [
+        ("stop_time_s = 3.0", "stop_time_s = 0.4"),
+        ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')], name="short.toml")
     out = tmp_path / "sweep"
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     proc = subprocess.Popen(

@@ -20,21 +20,14 @@ import pytest
 from fmus.model_data.records import DEFAULT_MODEL_FILE
 from scenarios.analysis import run_figures
 from scenarios.cli.main import main
-from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE
+from tests.scenarios.scenario_builders import scenario_file_from
 
 ROOT = Path(__file__).resolve().parents[3]
 ONE_MODEL = ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')
 
 
 def _case(tmp_path: Path, changes: list[tuple[str, str]], name: str = "case.toml") -> Path:
-    text = DEFAULT_SCENARIO_FILE.read_text()
-    for old, new in changes:
-        assert old in text
-        text = text.replace(old, new)
-    text = text.replace('model = ""', f'model = "{DEFAULT_MODEL_FILE}"')
-    path = tmp_path / name
-    path.write_text(text)
-    return path
+    return scenario_file_from(tmp_path, changes, name=name)
 
 
 def _run(path: Path, out: Path) -> int:

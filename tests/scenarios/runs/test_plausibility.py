@@ -16,7 +16,8 @@ from scenarios.runs.plausibility import (
     check_before_run,
     plausibility_warnings,
 )
-from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE, load_scenario
+from scenarios.runs.scenario_file import load_scenario
+from tests.scenarios.scenario_builders import scenario_file_from
 
 ONE_MODEL = ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')
 SPACING_HZ = 40.0 / (2 * 3.141592653589793)  # f_o - f_i at 200 rad/s, r_s = 1.2
@@ -24,13 +25,7 @@ SPACING_HZ = 40.0 / (2 * 3.141592653589793)  # f_o - f_i at 200 rad/s, r_s = 1.2
 
 def _case(tmp_path: Path, changes: list[tuple[str, str]], model: Path = DEFAULT_MODEL_FILE,
           extra: str = "") -> Path:
-    text = DEFAULT_SCENARIO_FILE.read_text()
-    for old, new in [ONE_MODEL, *changes]:
-        assert old in text
-        text = text.replace(old, new)
-    path = tmp_path / "case.toml"
-    path.write_text(text.replace('model = ""', f'model = "{model}"') + extra)
-    return path
+    return scenario_file_from(tmp_path, [ONE_MODEL, *changes], model=model, extra=extra)
 
 
 def _run(path: Path, out: Path) -> int:

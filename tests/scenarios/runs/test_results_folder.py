@@ -21,6 +21,7 @@ from scenarios.runs.results_folder import (
     ResultsWriteError,
 )
 from scenarios.runs.results_manifest import foreign_files
+from tests.scenarios.scenario_builders import scenario_file_from
 
 
 def _write_run(final, files):
@@ -195,10 +196,11 @@ def test_a_full_disk_keeps_the_earlier_run_whole(tmp_path, capsys, monkeypatch):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
 
     monkeypatch.setattr(TimeSeries, "write_csv", full)
-    scenario = tmp_path / "short.toml"
-    text = Path("scenarios/fig9_unloaded.toml").read_text()
-    scenario.write_text(text.replace("stop_time_s = 3.0", "stop_time_s = 0.01")
-                        .replace('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]'))
+    scenario = scenario_file_from(tmp_path, [
+        ("stop_time_s = 3.0", "stop_time_s = 0.01"),
+        ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')],
+        base=Path(__file__).resolve().parents[3] / "scenarios" / "fig9_unloaded.toml",
+        name="short.toml")
     assert main(["run", str(scenario), "--backend", "native", "--out", str(out),
                  "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

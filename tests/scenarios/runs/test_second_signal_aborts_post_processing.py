@@ -17,8 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from fmus.model_data.records import DEFAULT_MODEL_FILE
-from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE
+from tests.scenarios.scenario_builders import scenario_file_from
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -26,16 +25,10 @@ ROOT = Path(__file__).resolve().parents[3]
 def _long_case(tmp_path: Path) -> Path:
     """The default scenario, one model, 200 s, recording every step (40 kHz): a record
     of about 2 MB per simulated second."""
-    text = DEFAULT_SCENARIO_FILE.read_text()
-    for old, new in (("stop_time_s = 3.0", "stop_time_s = 200.0"),
-                     ("output_interval_s = 1.0e-4", "output_interval_s = 2.5e-5"),
-                     ('amb_models = ["nmcm", "linear"]', 'amb_models = ["nmcm"]'),
-                     ('model = ""', f'model = "{DEFAULT_MODEL_FILE}"')):
-        assert old in text
-        text = text.replace(old, new)
-    path = tmp_path / "long.toml"
-    path.write_text(text)
-    return path
+    return scenario_file_from(tmp_path, [
+        ("stop_time_s = 3.0", "stop_time_s = 200.0"),
+        ("output_interval_s = 1.0e-4", "output_interval_s = 2.5e-5"),
+        ('amb_models = ["nmcm", "linear"]', 'amb_models = ["nmcm"]')], name="long.toml")
 
 
 def _reader(stream, lines: queue.Queue) -> None:

@@ -7,22 +7,17 @@ import csv
 
 import pytest
 
-from fmus.model_data.records import DEFAULT_MODEL_FILE
 from scenarios import run, sweep
-from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE, load_scenario
+from scenarios.runs.scenario_file import load_scenario
 from scenarios.sweeps.point import scenario_with
+from tests.scenarios.scenario_builders import scenario_file_from
 
 
 @pytest.fixture(scope="module")
 def short_scenario(tmp_path_factory):
-    text = DEFAULT_SCENARIO_FILE.read_text()
-    for old, new in (("stop_time_s = 3.0", "stop_time_s = 0.6"),
-                     ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')):
-        assert old in text
-        text = text.replace(old, new)
-    path = tmp_path_factory.mktemp("sweep") / "short.toml"
-    path.write_text(text.replace('model = ""', f'model = "{DEFAULT_MODEL_FILE}"'))
-    return path
+    return scenario_file_from(tmp_path_factory.mktemp("sweep"), [
+        ("stop_time_s = 3.0", "stop_time_s = 0.6"),
+        ('amb_models = ["nmcm", "linear"]', 'amb_models = ["linear"]')], name="short.toml")
 
 
 def test_a_sweep_point_is_the_run_of_the_scenario_with_that_value(short_scenario, tmp_path):

@@ -37,6 +37,7 @@ from scenarios.cosim.udp.link import KIND_SAMPLE, LinkAuthenticator, decode
 from scenarios.cosim.udp.link_key import KEY_ENV
 from scenarios.runs.scenario_file import load_scenario
 from scenarios.runs.units_setup import server_parameters
+from tests.scenarios.scenario_builders import scenario_file_from
 
 ROOT = Path(__file__).resolve().parents[4]
 UDP_SCENARIO = ROOT / "scenarios" / "fig10_udp_controller.toml"
@@ -136,17 +137,12 @@ def test_the_init_wait_of_up_to_600_s_stops_when_asked(monkeypatch):
 
 
 def _case(tmp_path: Path, port: int) -> Path:
-    text = UDP_SCENARIO.read_text()
-    for old, new in [('udp = "127.0.0.1:9750"', f'udp = "127.0.0.1:{port}"'),
-                     ("udp_timeout_s = 0.005", f"udp_timeout_s = {LONG['udp_timeout_s']}"),
-                     ("udp_max_timeouts = 10", f"udp_max_timeouts = {LONG['udp_max_timeouts']}"),
-                     ("omega_inner_rad_s = 200.0", "omega_inner_rad_s = 0.0"),
-                     ('model = ""', f'model = "{DEFAULT_MODEL_FILE}"')]:
-        assert old in text
-        text = text.replace(old, new)
-    path = tmp_path / "case.toml"
-    path.write_text(text)
-    return path
+    return scenario_file_from(tmp_path, [
+        ('udp = "127.0.0.1:9750"', f'udp = "127.0.0.1:{port}"'),
+        ("udp_timeout_s = 0.005", f"udp_timeout_s = {LONG['udp_timeout_s']}"),
+        ("udp_max_timeouts = 10", f"udp_max_timeouts = {LONG['udp_max_timeouts']}"),
+        ("omega_inner_rad_s = 200.0", "omega_inner_rad_s = 0.0"),
+        ('model = ""', f'model = "{DEFAULT_MODEL_FILE}"')], base=UDP_SCENARIO)
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
