@@ -22,6 +22,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import hashlib
+import math
 import os
 import uuid
 from pathlib import Path
@@ -160,8 +161,8 @@ class FMIExchange:
         handle's :class:`~scenarios.cosim.handles.unit_handle.UnitCallError`."""
         status = self._call(self._units, self._schedule, self._n_ops, self._bus, t, h,
                             *self._refs)
-        if self._clip_limit is not None and np.isnan(self._clip_limit.first_time_s):
-            self._clip_limit.first_time_s = float(self._first_t[0])
+        if self._clip_limit is not None and math.isnan(self._clip_limit.first_time_s):
+            self._clip_limit.first_time_s = float(self._first_t[0])  # the C code's
         if status > 1:
             handle = self.handles[self._failed_unit.value]
             handle.time_s = t
