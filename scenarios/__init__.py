@@ -21,7 +21,7 @@ imports :mod:`scenarios`.
 The public Python API is imported from here (and only what :data:`__all__` lists is
 promised; everything below stays importable)::
 
-    from scenarios import load_scenario, run, export_ssp, build_fmus
+    from scenarios import load_scenario, run, sweep, sensitivity, export_ssp, build_fmus
 
     result = run(load_scenario("scenarios/fig9_unloaded.toml"), "out/fig9")
     result["nmcm"].channel("rotor.x_disk1")  # m
@@ -44,6 +44,9 @@ _PUBLIC = {
     "export_ssp": "scenarios.runs.ssp_export",
     "sweep": "scenarios.studies.parameter_sweep",
     "SweepResult": "scenarios.studies.parameter_sweep",
+    "sensitivity": "scenarios.studies.sensitivity_api",
+    "SensitivityResult": "scenarios.studies.sensitivity_api",
+    "SensitivitySettings": "scenarios.studies.sensitivity_study",
     "build_fmus": "fmus.build",
     "build_standalone_fmus": "fmus.standalone.build",
 }

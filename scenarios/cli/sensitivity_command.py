@@ -45,28 +45,31 @@ def parse_frequencies(tokens: list[str]) -> tuple[float, ...]:
 
 def add_parser(sub: Any) -> None:
     """The ``sensitivity`` sub-command."""
+    from controller.sensitivity import AXIS_NAMES
     from scenarios.studies.sensitivity_study import DEFAULT_FREQUENCIES_HZ
 
     p = sub.add_parser("sensitivity", help="sensitivity functions and ISO 14839-3 zones")
     p.add_argument("scenario", nargs="?", type=Path,
-                   help="scenario TOML (default: scenarios/fig10_loaded.toml)")
-    p.add_argument("--axes", nargs="+", help="axes to measure (default: all six, "
-                   "x_amb1 y_amb1 x_amb2 y_amb2 x_amb3 y_amb3)")
-    p.add_argument("--frequencies", nargs="+", help="stepped-sine frequencies in Hz, numbers "
-                   "or a:b:n (logarithmic); default " +
+                   help="scenario TOML (default: scenarios/fig10_loaded.toml, paper Fig. 10)")
+    p.add_argument("--axes", nargs="+", help="control axes to measure (default: all six, "
+                   f"{' '.join(AXIS_NAMES)})")
+    p.add_argument("--frequencies", nargs="+", help="stepped-sine frequencies, numbers or "
+                   "a:b:n ranges, n values from a to b, logarithmic (Hz; default: " +
                    " ".join(f"{f:g}" for f in DEFAULT_FREQUENCIES_HZ) +
-                   " and each axis's model peak")
+                   " and each axis's model peak)")
     p.add_argument("--amplitude-m", type=float, default=1e-7,
-                   help="injected amplitude (m, displacement equivalent; default 1e-7)")
+                   help="injected amplitude, a displacement equivalent (m; default: 1e-7)")
     p.add_argument("--amb-model", choices=("linear", "nmcm"), default="linear",
-                   help="AMB force law of the measured runs (default linear)")
+                   help="AMB force law of the measured runs (default: linear)")
     p.add_argument("--omega-inner-rad-s", type=float,
-                   help="inner rotor speed (rad/s; default the scenario's)")
+                   help="inner rotor speed (rad/s; default: the scenario's)")
     p.add_argument("--model-only", action="store_true",
-                   help="only the linear models (no co-simulation)")
-    p.add_argument("--out", type=Path, help="output folder (default out/<scenario>_sensitivity)")
+                   help="only the linear models, no co-simulation (default: off, both)")
+    p.add_argument("--out", type=Path,
+                   help="output folder (default: out/<scenario>_sensitivity)")
     p.add_argument("--force", action="store_true",
-                   help="replace --out even if it holds files msds did not write")
+                   help="replace --out even if it holds files msds did not write; that "
+                        "folder is kept, renamed (default: off)")
     add_parallel_arguments(p)
 
 
@@ -120,27 +123,28 @@ def print_table(summary: dict) -> None:
 
 
 def sensitivity_command(args: argparse.Namespace) -> int:
-    """Run ``msds sensitivity`` (see the module docstring)."""
+    """Run ``msds sensitivity`` (:func:`scenarios.studies.sensitivity_api.sensitivity`)."""
     from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE, load_scenario
-    from scenarios.studies.sensitivity_run import run_sensitivity
-    from scenarios.studies.sensitivity_study import DEFAULT_FREQUENCIES_HZ, SensitivitySettings
+    from scenarios.studies.sensitivity_api import sensitivity
+    from scenarios.studies.sensitivity_study import SensitivitySettings
 
     scenario_file = args.scenario or DEFAULT_SCENARIO_FILE
     scenario = load_scenario(scenario_file)
+    defaults = SensitivitySettings()
     settings = SensitivitySettings(
-        axes=tuple(args.axes) if args.axes else SensitivitySettings().axes,
+        axes=tuple(args.axes) if args.axes else defaults.axes,
         frequencies_hz=(parse_frequencies(args.frequencies) if args.frequencies
-                        else DEFAULT_FREQUENCIES_HZ),
+                        else defaults.frequencies_hz),
         amplitude_m=args.amplitude_m, amb_model=args.amb_model, backend=args.backend,
         omega_inner_rad_s=args.omega_inner_rad_s)
     out = args.out or Path("out") / f"{scenario.info.name}_sensitivity"
-    outcome = run_sensitivity(scenario_file, out, settings, workers=args.workers,
-                              scheduler=args.scheduler, progress=not args.no_progress,
-                              measure=not args.model_only, force=args.force)
-    print_table(outcome.summary)
-    if outcome.set_aside is not None:
+    found = sensitivity(scenario_file, out, settings, model_only=args.model_only,
+                        workers=args.workers, scheduler=args.scheduler,
+                        progress=not args.no_progress, force=args.force)
+    print_table(found.summary)
+    if found.set_aside is not None:
         from scenarios.runs.results_folder import set_aside_note
 
-        print(set_aside_note(out, outcome.set_aside))
+        print(set_aside_note(out, found.set_aside))
     print(f"wrote {out / 'sensitivity.json'} and {out / 'sensitivity.png'}")
     return 0

@@ -65,13 +65,16 @@ def least_damped_mode(functions: SensitivityFunctions) -> dict[str, float] | Non
 
 
 class SensitivityOutcome:
-    """What :func:`run_sensitivity` found: ``summary`` (the JSON) and the folder."""
+    """What :func:`run_sensitivity` found: ``summary`` (the JSON), the folder and the
+    linear models' sensitivity functions by name (``linear``)."""
 
     def __init__(self, summary: dict[str, Any], folder: Path,
-                 set_aside: Path | None = None) -> None:
+                 set_aside: Path | None = None,
+                 linear: dict[str, SensitivityFunctions] | None = None) -> None:
         self.summary = summary
         self.folder = folder
         self.set_aside = set_aside  # where --force kept a folder of the user's
+        self.linear = linear or {}
 
 
 def plot_sensitivity(path: Path, models: dict[str, SensitivityFunctions],
@@ -204,4 +207,4 @@ def run_sensitivity(scenario_file: str | Path, out_dir: Path, settings: Sensitiv
         folder.discard()
         raise
     folder.commit()
-    return SensitivityOutcome(summary, out_dir, folder.set_aside)
+    return SensitivityOutcome(summary, out_dir, folder.set_aside, linear)
