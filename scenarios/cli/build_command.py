@@ -67,12 +67,15 @@ def add_parser(sub: Any) -> None:
         ``msds``'s sub-commands.
     """
     build = sub.add_parser("build", help="build the FMUs into build/fmus")
-    build.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    build.add_argument("--force", action="store_true",
+                       help="rebuild even if up to date (default: off)")
     build.add_argument("--dest", type=Path,
-                       help="folder (default build/fmus; standalone: build/fmus-standalone)")
+                       help="output folder (default: build/fmus, with --standalone "
+                            "build/fmus-standalone)")
     build.add_argument("--standalone", action="store_true",
                        help="the standalone FMUs: compiled, no Python at run time, binaries "
-                       "for linux64 and win64 (needs gcc; mingw-w64 for win64)")
+                       "for linux64 and win64; needs gcc, mingw-w64 for win64 "
+                       "(default: off, the pythonfmu FMUs)")
 
 
 def _build_standalone(args: argparse.Namespace) -> None:

@@ -31,18 +31,24 @@ def add_parsers(sub: Any) -> None:
     fem = sub.add_parser("fem", help="the 2-D FEM of the AMB: table, check, compare")
     actions = fem.add_subparsers(dest="fem_action", required=True)
     table = actions.add_parser("table", help="recompute the cached FEM force table")
-    table.add_argument("--out", type=Path, help="file (default: the package's table)")
-    table.add_argument("--coarse", action="store_true", help="3 x 3 points, coarse mesh")
+    table.add_argument("--out", type=Path,
+                       help="the .json table file to write (default: the package's table, "
+                            "amb_nmcm/fem/force_table.json)")
+    table.add_argument("--coarse", action="store_true",
+                       help="3 x 3 points on a coarse mesh, for a look (default: off)")
     check = actions.add_parser("check", help="mesh convergence and virtual work")
-    check.add_argument("--out", type=Path, default=Path("out/fem"), help="output folder")
+    check.add_argument("--out", type=Path, default=Path("out/fem"),
+                       help="output folder (default: out/fem)")
     compare = actions.add_parser("compare", help="the force laws against the FEM table")
-    compare.add_argument("--out", type=Path, default=Path("out/fem"), help="output folder")
+    compare.add_argument("--out", type=Path, default=Path("out/fem"),
+                         help="output folder (default: out/fem)")
     for action in (check, compare):
         action.add_argument("--force", action="store_true",
                             help="write into --out even if it holds files msds did not "
-                                 "write (that folder is kept, renamed)")
+                                 "write; that folder is kept, renamed (default: off)")
     compare.add_argument("--write-model", type=str,  # a trailing "/" (a folder meant) is kept
-                         help="write the calibrated model file (based on the reference model)")
+                         help="also write the full NMCM's calibration to this model file, "
+                              "based on the reference model (default: none)")
 
 
 def _require_ngsolve() -> None:

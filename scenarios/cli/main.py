@@ -38,6 +38,9 @@
 ``msds fem table|check|compare``
     The 2-D FEM of the AMB (see :mod:`scenarios.cli.fem_commands`).
 
+``msds COMMAND --help`` names every option of the command with its unit and its default
+(the parser: :mod:`scenarios.cli.parsers`).
+
 Bad input (a model file with an unknown key, a wrong type, a value out of range)
 ends with one line naming the file and the field, and exit code 2. ``msds --debug ...``
 prints an error's whole traceback chain (its cause) instead of the line.
@@ -56,109 +59,9 @@ from pathlib import Path
 from fmus.model_data.model import load_model
 from fmus.model_data.records import ModelFileError
 from scenarios.cli.error_output import debug_logging, report_error
+from scenarios.cli.parsers import build_parser
 
-__all__ = ["main"]
-
-
-def _version() -> str:
-    """The installed distribution's version (``pyproject.toml``), or "unknown"."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("msds-cosim")
-    except PackageNotFoundError:
-        return "unknown (not installed)"
-
-
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="msds", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--version", action="version", version=f"msds {_version()}")
-    parser.add_argument("--debug", action="store_true",
-                        help="on an error, print its whole traceback chain (its cause) "
-                        "instead of one line; log the traceback of a unit's error that "
-                        "ends a run")
-    sub = parser.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="co-simulate a scenario")
-    run.add_argument("scenario", nargs="?", type=Path,
-                     help="scenario TOML (default: scenarios/fig10_loaded.toml)")
-    run.add_argument("--backend", choices=("fmu", "standalone", "native"),
-                     help="the pythonfmu FMUs through fmpy (default), the standalone "
-                     "compiled FMUs through fmpy, or the same units in process")
-    run.add_argument("--out", type=Path, help="output folder (default out/<scenario name>); "
-                     "a folder holding files msds did not write is refused")
-    run.add_argument("--force", action="store_true",
-                     help="replace --out even if it holds files msds did not write (that "
-                          "folder is kept, renamed)")
-    run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    run.add_argument("--realtime", action="store_true",
-                     help="pace the macro steps to the wall clock at h, report latencies")
-    server = sub.add_parser("controller-server", allow_abbrev=False,  # no "--key SECRET"
-                            help="the built-in PID behind the UDP controller link")
-    server.add_argument("--port", type=int, required=True, help="UDP port (0: any free one)")
-    server.add_argument("--host", default="127.0.0.1",
-                        help="address to listen on (default 127.0.0.1; 0.0.0.0: every one)")
-    server.add_argument("--scenario", type=Path,
-                        help="scenario whose PID values to use (default: "
-                             "scenarios/fig10_loaded.toml)")
-    keyed = server.add_mutually_exclusive_group()
-    keyed.add_argument("--key-file", type=Path,
-                       help="the link's shared key (a file of mode 0600; default: the "
-                            "environment variable MSDS_UDP_KEY)")
-    keyed.add_argument("--insecure", action="store_true",
-                       help="no key: accept datagrams without a MAC (development only)")
-    server.add_argument("--idle-s", type=float, default=10.0,
-                        help="a session silent this long has ended (s, default 10, at "
-                             "most 600)")
-    key = sub.add_parser("controller-key",
-                         help="write a new key file for the UDP controller link")
-    key.add_argument("path", type=Path, help="the file to create (mode 0600)")
-    from scenarios.cli.fem_commands import add_parsers as add_fem_parsers
-    from scenarios.cli.sweep_commands import add_parsers
-
-    add_parsers(sub)
-    add_fem_parsers(sub)
-    from scenarios.cli.sensitivity_command import add_parser as add_sensitivity_parser
-
-    add_sensitivity_parser(sub)
-    export = sub.add_parser("export-ssp", help="write the scenario's system as an SSP 1.0 file")
-    export.add_argument("scenario", nargs="?", type=Path,
-                        help="scenario TOML (default: scenarios/fig10_loaded.toml)")
-    export.add_argument("--out", type=Path, required=True, help="the .ssp file to write")
-    export.add_argument("--standalone", action="store_true",
-                        help="package the standalone compiled FMUs (no Python needed)")
-    export.add_argument("--amb-model", choices=("nmcm", "linear", "fem-map"),
-                        help="AMB force law (default: the scenario's first amb_models entry)")
-    masters = sub.add_parser("masters", help="the scenario under Gauss-Seidel and Jacobi")
-    masters.add_argument("scenario", nargs="?", type=Path,
-                         help="scenario TOML (default: scenarios/fig10_loaded.toml)")
-    masters.add_argument("--amb-model", choices=("nmcm", "linear", "fem-map"),
-                         help="AMB force law (default: every amb_models entry)")
-    masters.add_argument("--force-coupling", action="store_true",
-                         help="also run with the AMB forces held over a step")
-    masters.add_argument("--backend", choices=("native", "fmu"), default="native")
-    integ = sub.add_parser("integrator", help="the scenario under the integrator's variants")
-    integ.add_argument("scenario", nargs="?", type=Path,
-                       help="scenario TOML (default: scenarios/fig10_loaded.toml)")
-    integ.add_argument("--stop-time-s", type=float, help="run length (s), default the scenario's")
-    integ.add_argument("--json", action="store_true", help="print JSON")
-    from scenarios.cli.build_command import add_parser as add_build_parser
-
-    add_build_parser(sub)
-    phys = sub.add_parser("physics", help="physics-core report of a model")
-    phys.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
-    phys.add_argument("--out", type=Path, default=Path("out/physics"), help="output folder")
-    phys.add_argument("--force", action="store_true",
-                      help="write into --out even if it holds files msds did not write "
-                           "(that folder is kept, renamed)")
-    modes = sub.add_parser("modes", help="natural frequencies at standstill")
-    modes.add_argument("model", nargs="?", type=Path, help="model TOML (default: reference)")
-    modes.add_argument("--json", action="store_true", help="print JSON")
-    modes.add_argument("--support-stiffness", type=float, default=2.0e5,
-                       help="stiffness at each AMB node (N/m), default 2e5")
-    modes.add_argument("--support-damping", type=float, default=300.0,
-                       help="damping at each AMB node (N s/m), default 300")
-    modes.add_argument("--count", type=int, default=8, help="modes to list, default 8")
-    return parser
+__all__ = ["build_parser", "main"]
 
 
 def _modes(args: argparse.Namespace) -> int:
@@ -416,7 +319,7 @@ def main(argv: list[str] | None = None) -> int:
     from scenarios.cosim.handles.unit_handle import UnitCallError
     from scenarios.runs.results_folder import WRITE_ERRNOS
 
-    args = _parser().parse_args(argv)
+    args = build_parser().parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # recorded in manifests
     from scenarios.cli.build_command import build_command
     from scenarios.cli.fem_commands import fem_command

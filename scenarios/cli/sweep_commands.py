@@ -50,11 +50,16 @@ def add_parallel_arguments(parser: argparse.ArgumentParser) -> None:
     """``--workers N | --scheduler ADDRESS``, ``--backend``, ``--no-progress``: how a
     command that runs a sweep runs its points."""
     group = parser.add_mutually_exclusive_group()
-    group.add_argument("--workers", type=int, help="local worker processes (default: cores)")
-    group.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
+    group.add_argument("--workers", type=int,
+                       help="local worker processes (processes; default: one per core)")
+    group.add_argument("--scheduler",
+                       help="Dask scheduler address to run the points on, e.g. "
+                            "tcp://10.0.0.5:8786 (default: none, local processes)")
     parser.add_argument("--backend", choices=("native", "fmu"), default="native",
-                        help="run the units natively (default) or as FMUs")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+                        help="native: the units in process; fmu: the pythonfmu FMUs "
+                             "through fmpy (default: native)")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar (default: off, a bar on stderr)")
 
 
 def add_parsers(sub: Any) -> None:
@@ -62,28 +67,34 @@ def add_parsers(sub: Any) -> None:
     from scenarios.studies.paper import FIGURES
 
     sweep = sub.add_parser("sweep", help="sweep one scenario parameter over values")
-    sweep.add_argument("scenario", type=Path, help="scenario TOML")
+    sweep.add_argument("scenario", type=Path, help="scenario TOML (required)")
     sweep.add_argument("--param", required=True,
-                       help="dotted scenario field, e.g. load.force_n, controller.kp")
-    sweep.add_argument("--values", required=True, nargs="+", help="values, or a:b:n ranges")
+                       help="dotted scenario field, e.g. load.force_n, controller.kp "
+                            "(required)")
+    sweep.add_argument("--values", required=True, nargs="+",
+                       help="the field's values in its own SI unit (load.force_n: N), or "
+                            "a:b:n ranges, n values from a to b (required)")
     sweep.add_argument("--models", nargs="+", choices=("nmcm", "linear", "fem-map"),
-                       help="AMB models (default: the scenario's)")
-    sweep.add_argument("--out", type=Path, help="output folder")
+                       help="AMB models (default: the scenario's amb_models)")
+    sweep.add_argument("--out", type=Path,
+                       help="output folder (default: out/sweep_<scenario>_<param>)")
     add_parallel_arguments(sweep)
     _add_force(sweep)
     paper = sub.add_parser("paper", help="the paper's studies, figures and report")
     paper.add_argument("figures", nargs="*", metavar="FIG",
-                       help=f"some of {', '.join(FIGURES)} (default all)")
-    paper.add_argument("--quick", action="store_true", help="coarse grids, short runs")
-    paper.add_argument("--out", type=Path, help="output folder")
+                       help=f"some of {', '.join(FIGURES)} (default: all)")
+    paper.add_argument("--quick", action="store_true",
+                       help="coarse grids and short runs, for a look (default: off)")
+    paper.add_argument("--out", type=Path,
+                       help="output folder (default: out/paper, with --quick out/paper_quick)")
     add_parallel_arguments(paper)
     _add_force(paper)
 
 
 def _add_force(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--force", action="store_true",
-                        help="write into --out even if it holds files msds did not write "
-                             "(that folder is kept, renamed)")
+                        help="write into --out even if it holds files msds did not write; "
+                             "that folder is kept, renamed (default: off)")
 
 
 def _results_folder(args: argparse.Namespace, out: Path, digest: str | None = None) -> Any:
