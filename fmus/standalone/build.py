@@ -285,8 +285,22 @@ def build_standalone_fmus(dest: Path | None = None, force: bool = False,
                           ) -> dict[str, Path]:
     """Build (or reuse) the three standalone FMUs in ``dest``; their paths by name.
 
-    ``parameters``: model identifier -> parameter name -> value the model data are
-    computed for (module doc); ``dest`` defaults to :func:`parameters_dest` of them.
+    Parameters
+    ----------
+    dest : Path, optional
+        Output folder (default: :func:`parameters_dest` of ``parameters``:
+        ``<repo>/build/fmus-standalone``, or a sub-folder of it named by their digest).
+    force : bool
+        Rebuild even if a build for the same sources, compilers and parameters is there.
+    parameters : dict of str to dict, optional
+        Model identifier -> parameter name -> value (SI units, as the FMU's variables)
+        the model data are computed for and the FMUs' start values (default: the
+        units' defaults, the reference model; see the module docstring).
+
+    Returns
+    -------
+    dict of str to Path
+        Path of each FMU (``DualRotor``, ``AMB``, ``Controller``) by model identifier.
 
     Raises
     ------

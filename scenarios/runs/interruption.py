@@ -50,12 +50,29 @@ class PostProcessingAborted(BaseException):  # noqa: N818 - an abort, not an err
 class StopRequest:
     """A request to stop, set by a signal (or by :meth:`request`).
 
+    Hand one to :func:`scenarios.run` (``stop=``) to end a run after its present step,
+    from a signal handler (:meth:`handling_signals`) or another thread
+    (:meth:`request`); the run's verdict is then ``interrupted`` and what it computed
+    is kept.
+
     Attributes
     ----------
     signum : int or None
         The first signal (None: none came).
     received : list of int
         Every signal received, in order.
+
+    Examples
+    --------
+    End a run after 5 s of wall time, from another thread:
+
+    >>> import threading
+    >>> from scenarios import StopRequest, run
+    >>> stop = StopRequest()
+    >>> threading.Timer(5.0, stop.request).start()  # doctest: +SKIP
+    >>> result = run("scenarios/fig9_unloaded.toml", "out/fig9", stop=stop)  # doctest: +SKIP
+    >>> result.interrupted  # doctest: +SKIP
+    True
     """
 
     def __init__(self) -> None:
@@ -80,7 +97,13 @@ class StopRequest:
         return "" if self.signum is None else signal.Signals(self.signum).name
 
     def request(self, signum: int = signal.SIGINT) -> None:
-        """Ask every registered run to stop after its present step."""
+        """Ask every registered run to stop after its present step.
+
+        Parameters
+        ----------
+        signum : int
+            The signal recorded as the reason (default SIGINT: exit status 130).
+        """
         if self.signum is None:
             self.signum = int(signum)
         for callback in list(self._callbacks):
@@ -96,7 +119,13 @@ class StopRequest:
     @contextlib.contextmanager
     def watching(self, callback: Callable[[], None]) -> Iterator[None]:
         """Register ``callback`` (a master's ``request_stop``) for the block; it is
-        called at once if the stop was already requested."""
+        called at once if the stop was already requested.
+
+        Parameters
+        ----------
+        callback : callable
+            Called without arguments when a stop is requested.
+        """
         self._callbacks.append(callback)
         if self.requested:
             callback()
@@ -127,7 +156,13 @@ class StopRequest:
     @contextlib.contextmanager
     def handling_signals(self) -> Iterator[StopRequest]:
         """SIGINT and SIGTERM call :meth:`request` for the block (main thread only;
-        elsewhere the block runs with the handlers as they are)."""
+        elsewhere the block runs with the handlers as they are).
+
+        Yields
+        ------
+        StopRequest
+            This request; the previous handlers are restored after the block.
+        """
         if threading.current_thread() is not threading.main_thread():
             yield self
             return

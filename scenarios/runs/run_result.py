@@ -113,6 +113,7 @@ class RunResult:
     interrupted: bool = False
 
     def __getitem__(self, amb_model: str) -> ModelResult:
+        """The run of ``amb_model``; a ``KeyError`` line names the models that ran."""
         try:
             return self.models[amb_model]
         except KeyError:
@@ -120,6 +121,7 @@ class RunResult:
                            f"{', '.join(self.models) or 'none'}") from None
 
     def __iter__(self) -> Iterator[ModelResult]:
+        """The models' results, in the order they ran."""
         return iter(self.models.values())
 
     @property
@@ -163,6 +165,26 @@ def run(scenario: Scenario | str | Path | None, out_dir: str | Path | None = Non
     Returns
     -------
     RunResult
+        Each AMB model's summary and record (time in s, channels in SI units) and the
+        folder; ``interrupted`` if ``stop`` ended it early.
+
+    Raises
+    ------
+    ModelFileError, ValueError
+        One line, before anything runs: a bad scenario or model file, an output
+        folder that is a file, busy, not writable, or holds files msds did not write.
+    FMUBuildError
+        The FMUs of the ``fmu`` backend cannot be built.
+
+    Examples
+    --------
+    A run of paper Fig. 9 (3 s simulated per AMB model), disk 1's horizontal
+    displacement (m) over time (s):
+
+    >>> from scenarios import run
+    >>> result = run("scenarios/fig9_unloaded.toml", "out/fig9")  # doctest: +SKIP
+    >>> nmcm = result["nmcm"]  # doctest: +SKIP
+    >>> t, x = nmcm.t_s, nmcm.channel("rotor.x_disk1")  # doctest: +SKIP
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)

@@ -309,7 +309,37 @@ class InjectionSettings:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A whole scenario file."""
+    """A whole scenario file: one attribute per table (see the module docstring).
+
+    Read one with :func:`load_scenario`; change a field with
+    :func:`dataclasses.replace` (or :func:`scenarios.sweeps.point.scenario_with` and a
+    dotted name such as ``"load.force_n"``). Every number is in SI units, named in its
+    field (``force_n`` N, ``omega_inner_rad_s`` rad/s, ``step_s`` s ...).
+
+    Parameters
+    ----------
+    info : ScenarioInfo
+        ``[scenario]``: name, description, model file, system description, AMB models.
+    operation : OperationSettings
+        ``[operation]``: speed (rad/s, constant or a linear run-up) and speed ratio.
+    load : LoadSettings
+        ``[load]``: the static disk load (N, rad) and its ramp (s).
+    controller : ControllerSettings
+        ``[controller]``: overrides of the model's PID gains and sample time (s).
+    simulation : SimulationSettings
+        ``[simulation]``: communication step and stop time (s), coupling, order,
+        Newmark settings, touchdown and saturation limits, backend.
+    analysis : SteadyStateSettings
+        ``[analysis]``: the steady-state judgement and fit.
+    injection : InjectionSettings
+        ``[injection]``: a sine (m, Hz) at one controller axis's input; none by default.
+    units : dict of str to UnitSpec
+        ``[units.<name>]``: replacements of the system's units (another FMU, a
+        variable-name mapping, explicit parameters).
+    source : str
+        The file it was read from (``"<memory>"``: built in code); relative paths in it
+        are resolved from its folder.
+    """
 
     info: ScenarioInfo
     operation: OperationSettings = OperationSettings()
@@ -383,6 +413,23 @@ def parse_scenario(data: dict[str, Any], source: Path) -> Scenario:
 
 def load_scenario(path: str | Path | None = None) -> Scenario:
     """Read a scenario file; ``None`` reads the default (paper Fig. 10).
+
+    Parameters
+    ----------
+    path : path, optional
+        The scenario TOML (default: ``scenarios/fig10_loaded.toml``).
+
+    Returns
+    -------
+    Scenario
+        Every table checked (types, ranges, unknown keys), SI units.
+
+    Examples
+    --------
+    >>> from scenarios import load_scenario
+    >>> scenario = load_scenario("scenarios/fig9_unloaded.toml")
+    >>> scenario.info.name, scenario.simulation.step_s
+    ('fig9_unloaded', 2.5e-05)
 
     Raises
     ------

@@ -280,19 +280,29 @@ def export_ssp(scenario: Scenario, out: str | Path, amb_model: str | None = None
     Parameters
     ----------
     scenario : Scenario
+        The scenario (:func:`~scenarios.runs.scenario_file.load_scenario`): its units,
+        connections, the parameter values the master sets, the communication step and
+        stop time (s).
     out : path
         The ``.ssp`` file to write (replaced atomically).
-    amb_model : {"nmcm", "linear"}, optional
-        Default the scenario's first AMB model.
+    amb_model : {"nmcm", "linear", "fem-map"}, optional
+        The AMB force law (default: the scenario's first ``amb_models`` entry).
     fmu_dir : Path, optional
-        Build folder of the FMUs (default ``build/fmus``).
+        Build folder of the FMUs (default ``build/fmus``; built there if out of date).
     standalone : bool
         Package the standalone compiled FMUs (no Python needed), see :func:`ssp_system`.
 
     Returns
     -------
     Path
-        The package.
+        The package written (``out``).
+
+    Examples
+    --------
+    >>> from scenarios import export_ssp, load_scenario
+    >>> scenario = load_scenario("scenarios/fig9_unloaded.toml")
+    >>> export_ssp(scenario, "fig9.ssp", "linear")  # doctest: +SKIP
+    PosixPath('fig9.ssp')
 
     Raises
     ------

@@ -84,10 +84,12 @@ def sweep(scenario_file: str | Path, param: str, values: Sequence[Any], *,
         AMB models (default: the scenario's ``amb_models``).
     out_dir : path, optional
         Default ``out/sweep_<scenario>_<param>``.
-    workers, scheduler : optional
-        Local worker processes (default: the cores), or a Dask scheduler address.
+    workers : int, optional
+        Local worker processes (default: one per core).
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler address (or client) to run the points on instead.
     backend : {"native", "fmu"}
-        How each point's units run.
+        How each point's units run: in process (default) or as the pythonfmu FMUs.
     progress : bool
         A progress bar on stderr.
     force : bool
@@ -95,11 +97,27 @@ def sweep(scenario_file: str | Path, param: str, values: Sequence[Any], *,
     command : str
         The command line recorded in the folder's manifest.
 
+    Returns
+    -------
+    SweepResult
+        Every point's record (amplitudes in m, currents in A), the counts of points
+        run, resumed and failed, ``results.csv`` and the figures.
+
     Raises
     ------
     ValueError
         One line, before any point runs: a bad field name or value, an output folder
         that is a file, busy, not writable, or holds files msds did not write.
+
+    Examples
+    --------
+    The static load on disk 1 from 0 to 300 N, 4 values, the scenario's AMB models:
+
+    >>> from scenarios import sweep
+    >>> done = sweep("scenarios/fig10_loaded.toml", "load.force_n", [0, 100, 200, 300],
+    ...              out_dir="out/load_sweep")  # doctest: +SKIP
+    >>> done.table  # doctest: +SKIP
+    PosixPath('out/load_sweep/results.csv')
     """
     scenario = load_scenario(scenario_file)
     values = list(values)
