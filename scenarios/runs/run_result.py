@@ -151,8 +151,9 @@ def run(scenario: Scenario | str | Path | None, out_dir: str | Path | None = Non
     out_dir : path, optional
         The results folder (default ``out/<scenario name>``); refused in one
         ``ValueError`` line if it holds files msds did not write, unless ``force``.
-    backend : {"native", "fmu", "standalone"}, optional
-        How the units run (default: the scenario's ``simulation.backend``).
+    backend : str, optional
+        How the units run: ``"fmu"``, ``"standalone"`` or ``"native"`` (default: the
+        scenario's ``simulation.backend``).
     progress : bool
         Show a progress bar on stderr.
     force : bool

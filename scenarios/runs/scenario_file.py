@@ -149,13 +149,26 @@ class LoadSettings:
 
 @dataclass(frozen=True)
 class ControllerSettings:
-    """``[controller]``: overrides of the model's PID (:class:`PIDParameters` fields).
+    """``[controller]``: overrides of the model's PID (:class:`PIDParameters` fields); a
+    key not given keeps the model file's ``[controller]`` value.
 
     Parameters
     ----------
-    kp, ki_1_s, kd_s, derivative_filter_time_constant_s, sensor_gain_v_m,
-    amplifier_gain_a_v, current_limit_a : float, optional
-        As in :class:`controller.parameters.PIDParameters`; none = the model's.
+    kp : float, optional
+        Proportional gain K_p on the sensor voltage (V/V).
+    ki_1_s : float, optional
+        Integral gain K_i (1/s).
+    kd_s : float, optional
+        Derivative gain K_d (s).
+    derivative_filter_time_constant_s : float, optional
+        Time constant tau of the derivative's first-order filter (s); its cut-off
+        1/(2 pi tau) must lie below the Nyquist frequency 1/(2 T_s).
+    sensor_gain_v_m : float, optional
+        Displacement sensor gain A_s (V/m).
+    amplifier_gain_a_v : float, optional
+        Power amplifier gain A_a (A/V).
+    current_limit_a : float, optional
+        Control current limit i_max (A).
     sample_time_s : float, optional
         Controller sample period T_s (s); none = the model's ``[controller]
         sample_time_s``. A whole multiple of ``simulation.step_s`` (the controller
@@ -202,10 +215,10 @@ class SimulationSettings:
     rotor_substeps : int
         Newmark steps per communication step.
     newmark_gamma, newmark_beta : float
-        Newmark parameters of the rotor; default 1/2, 1/4 (average acceleration, no
+        Newmark parameters of the rotor (-); default 1/2, 1/4 (average acceleration, no
         numerical damping).
     touchdown_clearance_ratio : float
-        Touchdown when a journal's radial displacement exceeds this fraction of g0.
+        Touchdown when a journal's radial displacement exceeds this fraction of g0 (-).
     saturation_hold_s : float
         A control current at its limit for longer than this (s) is a saturation.
     backend : {"fmu", "standalone", "native"}

@@ -190,8 +190,9 @@ def ssp_system(scenario: Scenario, amb_model: str | None = None,
     ----------
     scenario : Scenario
         Its system description, unit replacements, operation and simulation settings.
-    amb_model : {"nmcm", "linear"}, optional
-        Default the scenario's first ``amb_models`` entry.
+    amb_model : str, optional
+        ``"nmcm"``, ``"linear"`` or ``"fem-map"``; default the scenario's first
+        ``amb_models`` entry.
     fmu_dir : Path, optional
         Where the built-in FMUs and ``OperationSignals.fmu`` are built (default
         ``build/fmus``).
@@ -282,8 +283,8 @@ def export_ssp(scenario: Scenario, out: str | Path, amb_model: str | None = None
     scenario : Scenario
     out : path
         The ``.ssp`` file to write (replaced atomically).
-    amb_model : {"nmcm", "linear"}, optional
-        Default the scenario's first AMB model.
+    amb_model : str, optional
+        ``"nmcm"``, ``"linear"`` or ``"fem-map"``; default the scenario's first AMB model.
     fmu_dir : Path, optional
         Build folder of the FMUs (default ``build/fmus``).
     standalone : bool

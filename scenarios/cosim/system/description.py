@@ -70,7 +70,9 @@ class UnitSpec:
         A built-in FMU name or the absolute path of an ``.fmu`` file; ``""`` for a unit
         over UDP.
     role : str
-        One of :data:`ROLES`.
+        What the master sets on the unit before initialisation: ``"rotor"``, ``"amb"``
+        or ``"controller"`` (that unit's values from the model and the scenario), or
+        ``"none"`` (only the explicit ``parameters``).
     variables : dict
         Map from this description's variable names to the FMU's own names (only the
         names that differ).
@@ -83,7 +85,7 @@ class UnitSpec:
 
     name: str
     fmu: str
-    role: str
+    role: str = "none"
     variables: dict[str, str] = field(default_factory=dict)
     parameters: dict[str, Any] = field(default_factory=dict)
     udp: UDPControllerSettings | None = None
