@@ -42,6 +42,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from fmus.build_location import build_root
 from fmus.build_scratch import build_scratch, remove_stale_scratch
 from fmus.built_files import changed_files, damage_notice, file_digests
 from fmus.cache_pruning import prune_caches
@@ -80,8 +81,9 @@ class FMUBuildError(RuntimeError):
 
 
 def default_dest() -> Path:
-    """Default output folder: ``<repo>/build/fmus`` (git-ignored)."""
-    return REPO_ROOT / "build" / "fmus"
+    """Default output folder: ``build/fmus`` in the checkout (git-ignored), or in the
+    user's cache for an installed package (:func:`fmus.build_location.build_root`)."""
+    return build_root() / "fmus"
 
 
 def fmu_paths(dest: Path | None = None) -> dict[str, Path]:

@@ -40,9 +40,9 @@ from file_keys import key_table, model_keys, scenario_keys  # noqa: E402
 
 
 def _cli() -> str:
-    from scenarios.cli.main import _parser
+    from scenarios.cli.parsers import build_parser
 
-    return cli_reference(_parser())
+    return cli_reference(build_parser())
 
 
 #: marker -> what replaces it

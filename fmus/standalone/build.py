@@ -38,6 +38,7 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
+from fmus.build_location import build_root
 from fmus.build_scratch import build_scratch, remove_stale_scratch
 from fmus.built_files import changed_files, damage_notice, file_digests
 from fmus.child_processes import run_child
@@ -71,8 +72,9 @@ class StandaloneBuildError(RuntimeError):
 
 
 def default_dest() -> Path:
-    """``build/fmus-standalone`` under the project root."""
-    return REPO_ROOT / "build" / "fmus-standalone"
+    """``build/fmus-standalone`` in the checkout, or in the user's cache for an installed
+    package (:func:`fmus.build_location.build_root`)."""
+    return build_root() / "fmus-standalone"
 
 
 def standalone_paths(dest: Path | None = None) -> dict[str, Path]:

@@ -163,10 +163,10 @@ def test_unit_in_takes_the_first_parenthesised_unit(hooks):
 
 
 def test_the_cli_page_names_every_command_and_option(hooks):
-    from scenarios.cli.main import _parser
+    from scenarios.cli.parsers import build_parser
 
     reference = hooks("cli_reference")
-    parser = _parser()
+    parser = build_parser()
     page = reference.cli_reference(parser)
     commands = reference.commands(parser)
     assert len(commands) >= 14
