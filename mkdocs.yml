@@ -91,6 +91,7 @@ nav:
       - When things go wrong: guide/when-things-go-wrong.md
       - Numerical choices: guide/numerical-choices.md
       - Results of the default runs: guide/results.md
+  - Examples: examples.md
   - Gallery: gallery.md
   - Reference:
       - Python API: reference/api.md

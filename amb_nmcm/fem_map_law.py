@@ -14,8 +14,8 @@ axes and flips every pole's polarity, leaving the forces unchanged). **Cross-axi
 is neglected**: F is tabulated with the rotor on the axis and the other current 0, so the
 effect of y on f_x (the x pairs' gaps change with y sin θ) and of i_y on f_x (shared yoke
 and rotor iron) are left out; both vanish at the centre. The force is the 2-D FEM's times
-the stack length: the 3-D end effects are not in the map (see the README, "The bearing
-checked by finite elements").
+the stack length: the 3-D end effects are not in the map (see
+``docs/guide/fem-check.md``).
 
 The face flux densities reported are the FEM's mean over each pair's two pole faces:
 pair +x is B(x, i_x) and pair −x, by the bearing's mirror symmetry, B(−x, −i_x).

@@ -1,7 +1,7 @@
 r"""A per-pole magnetic network of the bearing: the structure the NMCM's pair loops lack.
 
 Diagnostic model (linear iron, no leakage) for the comparison with the 2-D FEM
-(README, "The bearing checked by finite elements"). The NMCM puts the two poles of a pair in
+(docs/guide/fem-check.md). The NMCM puts the two poles of a pair in
 series, so they carry one flux. In the bearing all eight poles meet in the common yoke and in
 the common rotor; here each pole j is its own branch between the yoke (magnetic potential 0)
 and the rotor (potential :math:`\psi`): the coil MMF :math:`s_j F_j`

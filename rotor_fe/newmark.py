@@ -17,7 +17,7 @@ model file), not the integrator's. ``gamma > 1/2`` with ``beta = (gamma + 1/2)^2
 adds algorithmic damping, ratio ~ (gamma - 1/2) omega h / 2 for small omega h, at the
 price of first-order accuracy; the paper's variant of the model
 (``scenarios/fig10_paper_controller.toml``) needs gamma = 0.6 to stay bounded, which is
-why it is not the default (README, "Numerical choices").
+why it is not the default (docs/guide/numerical-choices.md).
 
 Implementation
 --------------

@@ -143,7 +143,7 @@ def model_file_text(fitted: dict[str, float], reference: AMBParameters, table: F
         f"# FEM table: amb_nmcm/fem/force_table.json (NGSolve {table.ngsolve_version};",
         f"# mesh {mesh}).",
         f"{WRITTEN_BY}; run it again after a change",
-        "# of the reference model's [amb]. README, \"The bearing checked by finite elements\".",
+        "# of the reference model's [amb]. docs/guide/fem-check.md.",
         "#",
     ]
     if with_k_s:

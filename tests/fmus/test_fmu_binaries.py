@@ -2,7 +2,7 @@
 
 Their ELF files (the shim, its process lock, pythonfmu's binary, the compiled kernels)
 record no run path (the builder's folders mean nothing elsewhere), and the newest glibc
-symbol version they reference is the minimum the README states. A fresh process running
+symbol version they reference is the minimum the user guide states. A fresh process running
 each FMU in each of its variants imports numpy but neither numba nor, except for the
 AMB's ``fem-map`` law, scipy: what the model descriptions say.
 """
@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+GUIDE = Path(__file__).resolve().parents[2] / "docs" / "guide" / "fmus-in-other-tools.md"
 #: Start values of each run of the import check, per FMU.
 RUNS = {"DualRotor": [{}, {"amb_coupling": "force"}],
         "AMB": [{}, {"model": "linear"}, {"model": "fem-map"}],
@@ -61,9 +61,9 @@ def _glibc(path: Path) -> tuple[int, int]:
     return max(versions, default=(0, 0))
 
 
-def test_the_readme_states_the_glibc_the_binaries_need(built_fmus, tmp_path):
+def test_the_guide_states_the_glibc_the_binaries_need(built_fmus, tmp_path):
     measured = max(_glibc(p) for p in _elf_files(built_fmus, tmp_path))
-    stated = re.findall(r"need glibc ≥ (\d+)\.(\d+) \(measured", README.read_text())
+    stated = re.findall(r"need glibc ≥ (\d+)\.(\d+) \(measured", GUIDE.read_text(encoding="utf-8"))
     assert [tuple(map(int, s)) for s in stated] == [measured]
 
 

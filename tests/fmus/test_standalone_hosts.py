@@ -5,8 +5,12 @@ binaries.
 
 Figs 9 and 10 (unloaded; 200 N ramped onto disk 1) for 0.2 s at h = 2.5e-5 s, both force
 laws. The standalone units run numba's machine code of the same kernels, compiled for the
-same generic CPU, on the same numbers: equal bit for bit (the bound asserted is the issue's,
-1e-12 of each channel's range; the equality found is printed).
+same generic CPU, on the same numbers. They are equal to round-off: bit for bit on some
+machines, within a few 1e-13 of each channel's range on others (an AMD EPYC with AVX-512:
+1.9e-13 with the NMCM). The bound asserted is 1e-12 of each channel's range, except for the
+channels that are round-off only (the linear law's fx0, fy0, zero but for the last bits of
+two magnet forces of 100 N), which are compared against their AMB's force range
+(:func:`_platform_scale`); the equality found is printed.
 """
 
 from __future__ import annotations
@@ -62,17 +66,24 @@ def test_standalone_system_in_the_c_host_equals_the_pythonfmu_system(
         out = work / "out.csv"
         done = _run_host(c_host_exe, plan, signals, out, HOST_ENV)
         assert done.returncode == 0, done.stderr
-        runs[backend] = (np.loadtxt(out, delimiter=","), result)
+        runs[backend] = (np.loadtxt(out, delimiter=","), result, plan)
     got, expected = runs["standalone"][0], runs["fmu"][0]
     assert got.shape == expected.shape == (8001, got.shape[1])
-    worst = _worst(got, expected)
+    channels = _host_channels(runs["fmu"][2])
+    assert len(channels) == got.shape[1] - 1
+    worst = float(np.max(np.abs(got - expected) / _platform_scale(expected, channels)))
     print(f"\n{figure} {amb_model}: C host, standalone vs pythonfmu: worst {worst:.3g} of the "
-          f"range, bit for bit: {np.array_equal(got, expected)}")
+          f"range (own range: {_worst(got, expected):.3g}), bit for bit: "
+          f"{np.array_equal(got, expected)}")
     assert worst <= BOUND
     # the fmpy master ran the standalone FMUs too: the same as with the pythonfmu ones
     sa, py = runs["standalone"][1], runs["fmu"][1]
     assert sa.verdict.status == py.verdict.status == "stable"
-    assert _worst(sa.series.values, py.series.values) <= BOUND
+    keys = [(name.split(".")[0], unit) for name, unit in zip(py.series.names, py.series.units,
+                                                             strict=True)]
+    series_scale = _platform_scale(np.column_stack([np.zeros(len(py.series.values)),
+                                                    py.series.values]), keys)[1:]
+    assert float(np.max(np.abs(sa.series.values - py.series.values) / series_scale)) <= BOUND
 
 
 def _host_channels(plan: Path) -> list[tuple[str, str]]:
