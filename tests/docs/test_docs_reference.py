@@ -110,12 +110,13 @@ def test_every_model_record_field_is_a_documented_key(model_keys):
 
 def test_every_key_has_a_unit_and_a_meaning(scenario_keys, model_keys, hooks):
     record_docs = hooks("record_docs")
-    for k in [*scenario_keys, *model_keys]:
-        assert k.meaning.strip(), k.record
-        assert k.unit.strip(), k.record
-        named = record_docs.unit_of_name(k.key)
-        if k.quantity and named is not None:
-            assert record_docs.same_unit(k.unit, named), (k.record, k.unit, named)
+    keys = [*scenario_keys, *model_keys]
+    assert [k.record for k in keys if not k.meaning.strip()] == []
+    assert [k.record for k in keys if not k.unit.strip()] == []
+    named = {k.record: record_docs.unit_of_name(k.key) for k in keys}
+    assert [(k.record, k.unit, named[k.record]) for k in keys
+            if k.quantity and named[k.record] is not None
+            and not record_docs.same_unit(k.unit, named[k.record])] == []
 
 
 def test_a_shaft_name_is_not_a_model_file_key(tmp_path: Path):
@@ -129,20 +130,25 @@ def test_a_shaft_name_is_not_a_model_file_key(tmp_path: Path):
         load_model(model)
 
 
+def _undocumented(path: Path, keys) -> tuple[int, set]:
+    """(how many keys the file writes, those of them no generated row documents)."""
+    documented = {(_path(k.table), k.key) for k in keys}
+    written = _written_keys(tomllib.loads(path.read_text()), documented)
+    return len(written), written - documented
+
+
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.name)
 def test_every_key_of_a_shipped_scenario_file_is_documented(path: Path, scenario_keys):
-    documented = {(_path(k.table), k.key) for k in scenario_keys}
-    written = _written_keys(tomllib.loads(path.read_text()), documented)
-    assert written, path
-    assert written - documented == set()
+    n_written, undocumented = _undocumented(path, scenario_keys)
+    assert n_written > 0
+    assert undocumented == set()
 
 
 @pytest.mark.parametrize("path", MODEL_FILES, ids=lambda p: p.name)
 def test_every_key_of_a_shipped_model_file_is_documented(path: Path, model_keys):
-    documented = {(_path(k.table), k.key) for k in model_keys}
-    written = _written_keys(tomllib.loads(path.read_text()), documented)
-    assert written, path
-    assert written - documented == set()
+    n_written, undocumented = _undocumented(path, model_keys)
+    assert n_written > 0
+    assert undocumented == set()
 
 
 def test_the_reference_values_are_the_reference_models(model_keys):

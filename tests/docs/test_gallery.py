@@ -67,7 +67,7 @@ def test_the_gallery_shows_every_figure_of_msds_run_and_paper():
 def test_every_gallery_image_exists_and_is_small():
     images = _gallery_images()
     assert len(images) >= 20
-    for image in images:
-        path = GALLERY.parent / image
-        assert path.is_file(), image
-        assert path.stat().st_size < MAX_FIGURE_BYTES, (image, path.stat().st_size)
+    paths = {image: GALLERY.parent / image for image in images}
+    assert [image for image, path in paths.items() if not path.is_file()] == []
+    assert [(image, path.stat().st_size) for image, path in paths.items()
+            if path.stat().st_size >= MAX_FIGURE_BYTES] == []

@@ -47,10 +47,10 @@ def test_every_example_has_a_docstring_saying_how_to_run_it():
     assert [p.name for p in scripts] == [
         "own_controller_fmu.py", "run_and_plot_disk1.py", "ssp_in_libcosim.py",
         "sweep_load.py", "udp_controller_loopback.py"]
-    for path in scripts:
-        text = path.read_text(encoding="utf-8")
-        assert text.startswith('"""'), path.name
-        assert f"python examples/{path.name}" in text, path.name
+    texts = {path.name: path.read_text(encoding="utf-8") for path in scripts}
+    assert [name for name, text in texts.items() if not text.startswith('"""')] == []
+    assert [name for name, text in texts.items()
+            if f"python examples/{name}" not in text] == []
 
 
 def test_run_and_plot_disk1_writes_the_figure_and_the_results_folder(tmp_path):

@@ -39,7 +39,7 @@ def test_every_public_name_has_numpydoc_sections_and_type_hints(name):
     obj = getattr(scenarios, name)
     doc = inspect.getdoc(obj) or ""
     sections = _sections(doc)
-    assert doc.split("\n", 1)[0].strip(), f"{name}: no summary line"
+    assert doc.split("\n", 1)[0].strip() != ""
     if inspect.isclass(obj):
         fields = [p for p in inspect.signature(obj).parameters if p != "self"]
         listed = _described(sections.get("Parameters", "") + sections.get("Attributes", ""))
@@ -51,4 +51,4 @@ def test_every_public_name_has_numpydoc_sections_and_type_hints(name):
     assert signature.return_annotation is not inspect.Signature.empty, name
     for parameter in signature.parameters.values():
         assert parameter.annotation is not inspect.Parameter.empty, (name, parameter.name)
-    assert sections["Returns"].strip(), f"{name}: Returns says nothing"
+    assert sections["Returns"].strip() != ""

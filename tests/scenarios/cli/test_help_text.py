@@ -143,7 +143,7 @@ def test_every_command_has_a_one_line_help_and_a_description():
                 helps = {c.dest: c.help for c in action._choices_actions}
                 assert set(helps) == set(action.choices), prog
                 assert all(h and "\n" not in h for h in helps.values()), (prog, helps)
-        assert parser.description, prog
+        assert parser.description not in (None, ""), prog
 
 
 @pytest.mark.parametrize(("help_text", "dest", "kind", "expected"), [
@@ -182,6 +182,6 @@ def test_every_help_renders(capsys):
             main([*prog.split()[1:], "--help"])
         assert done.value.code == 0
         text = capsys.readouterr().out
-        assert text.startswith(f"usage: {prog}"), prog
+        assert text.split("\n", 1)[0][:len(f"usage: {prog}")] == f"usage: {prog}"
         if any(not isinstance(a, _NOT_OPTIONS) for a in parser._actions):
-            assert re.search(r"default: |required\)", text), prog
+            assert re.search(r"default: |required\)", text) is not None, prog
