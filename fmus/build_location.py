@@ -14,6 +14,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from fmus.model_description import package_version
+
 __all__ = ["build_root", "source_checkout"]
 
 #: The folder holding the packages (the checkout's root in a source tree).
@@ -23,15 +25,6 @@ PACKAGES_PARENT = Path(__file__).resolve().parents[1]
 def source_checkout() -> bool:
     """Whether the packages run from a source checkout (``pyproject.toml`` beside them)."""
     return (PACKAGES_PARENT / "pyproject.toml").is_file()
-
-
-def _installed_version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("msds-cosim")
-    except PackageNotFoundError:
-        return "unversioned"
 
 
 def build_root() -> Path:
@@ -49,4 +42,4 @@ def build_root() -> Path:
     if source_checkout():
         return PACKAGES_PARENT / "build"
     cache = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(cache) / "msds-cosim" / "build" / _installed_version()
+    return Path(cache) / "msds-cosim" / "build" / package_version()
