@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 __all__ = ["MANIFEST", "ForeignFolderError", "check_replaceable", "check_writable",
-           "foreign_files", "set_aside", "write_manifest"]
+           "foreign_files", "listed_files", "set_aside", "write_manifest"]
 
 #: The manifest of a results folder: what wrote it and the files it holds.
 MANIFEST = "msds-results.json"
@@ -56,6 +56,18 @@ def _read_manifest(folder: Path) -> dict | None:
             or not isinstance(manifest.get("files"), list):
         return None
     return manifest
+
+
+def listed_files(folder: Path) -> list[Path]:
+    """Every file the manifest of ``folder`` lists (paths in ``folder``, as written).
+
+    Raises
+    ------
+    OSError, ValueError
+        No readable manifest in ``folder``.
+    """
+    manifest = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+    return [folder / name for name in manifest["files"]]
 
 
 def foreign_files(folder: Path) -> list[str]:

@@ -18,7 +18,6 @@ lists what was written.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,7 +27,7 @@ import numpy as np
 
 from scenarios.cosim.master.recorder import TimeSeries
 from scenarios.runs.interruption import StopRequest
-from scenarios.runs.results_manifest import MANIFEST
+from scenarios.runs.results_manifest import listed_files
 from scenarios.runs.run import ModelRun, run_scenario
 from scenarios.runs.scenario_file import Scenario, load_scenario
 
@@ -132,8 +131,7 @@ class RunResult:
     @property
     def files(self) -> list[Path]:
         """Every file written (from the folder's manifest), as paths."""
-        manifest = json.loads((self.out_dir / MANIFEST).read_text(encoding="utf-8"))
-        return [self.out_dir / name for name in manifest["files"]]
+        return listed_files(self.out_dir)
 
 
 def _model_result(run_: ModelRun) -> ModelResult:

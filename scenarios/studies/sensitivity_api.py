@@ -18,7 +18,6 @@ sensitivity functions as numpy arrays, and the files written::
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from controller.sensitivity import SensitivityFunctions
-from scenarios.runs.results_manifest import MANIFEST
+from scenarios.runs.results_manifest import listed_files
 from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE, load_scenario
 from scenarios.studies.sensitivity_run import run_sensitivity
 from scenarios.studies.sensitivity_study import SensitivitySettings
@@ -117,8 +116,7 @@ class SensitivityResult:
     @property
     def files(self) -> list[Path]:
         """Every file written (from the folder's manifest), as paths."""
-        manifest = json.loads((self.out_dir / MANIFEST).read_text(encoding="utf-8"))
-        return [self.out_dir / name for name in manifest["files"]]
+        return listed_files(self.out_dir)
 
 
 def sensitivity(scenario_file: str | Path | None = None, out_dir: str | Path | None = None,
