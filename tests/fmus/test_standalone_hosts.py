@@ -81,8 +81,7 @@ def test_standalone_system_in_the_c_host_equals_the_pythonfmu_system(
     assert sa.verdict.status == py.verdict.status == "stable"
     keys = [(name.split(".")[0], unit) for name, unit in zip(py.series.names, py.series.units,
                                                              strict=True)]
-    series_scale = _platform_scale(np.column_stack([np.zeros(len(py.series.values)),
-                                                    py.series.values]), keys)[1:]
+    series_scale = _channel_scale(py.series.values, keys)
     assert float(np.max(np.abs(sa.series.values - py.series.values) / series_scale)) <= BOUND
 
 
@@ -102,19 +101,26 @@ def _host_channels(plan: Path) -> list[tuple[str, str]]:
     return found
 
 
-def _platform_scale(expected: np.ndarray, channels: list[tuple[str, str]]) -> np.ndarray:
-    """Each channel's range; for a channel that is round-off only (every value below 1e-12
+def _channel_scale(values: np.ndarray, channels: list[tuple[str, str]]) -> np.ndarray:
+    """Each column's range; for a channel that is round-off only (every value below 1e-12
     of the largest range among its unit's channels of the same physical unit: a force
     that is zero but for the cancellation of two magnet forces), that largest range, the
-    size of the numbers whose last bits it holds."""
-    ranges = np.ptp(expected[:, 1:], axis=0)
+    size of the numbers whose last bits it holds. ``channels``: (unit instance, physical
+    unit) of each column."""
+    ranges = np.ptp(values, axis=0)
     scale = ranges.copy()
     for k, key in enumerate(channels):
         group = max(r for r, other in zip(ranges, channels, strict=True) if other == key)
-        if np.max(np.abs(expected[:, 1 + k])) <= 1e-12 * group:
+        if np.max(np.abs(values[:, k])) <= 1e-12 * group:
             scale[k] = group
     scale[scale == 0.0] = 1.0
-    return np.concatenate([[max(np.ptp(expected[:, 0]), 1.0)], scale])
+    return scale
+
+
+def _platform_scale(expected: np.ndarray, channels: list[tuple[str, str]]) -> np.ndarray:
+    """:func:`_channel_scale` of a C host's CSV (time in column 0, its range at least 1 s)."""
+    return np.concatenate([[max(np.ptp(expected[:, 0]), 1.0)],
+                           _channel_scale(expected[:, 1:], channels)])
 
 
 @pytest.mark.parametrize("figure", ["fig9_unloaded.toml", "fig10_loaded.toml"])
