@@ -124,12 +124,9 @@ def print_table(summary: dict) -> None:
 
 def sensitivity_command(args: argparse.Namespace) -> int:
     """Run ``msds sensitivity`` (:func:`scenarios.studies.sensitivity_api.sensitivity`)."""
-    from scenarios.runs.scenario_file import DEFAULT_SCENARIO_FILE, load_scenario
     from scenarios.studies.sensitivity_api import sensitivity
     from scenarios.studies.sensitivity_study import SensitivitySettings
 
-    scenario_file = args.scenario or DEFAULT_SCENARIO_FILE
-    scenario = load_scenario(scenario_file)
     defaults = SensitivitySettings()
     settings = SensitivitySettings(
         axes=tuple(args.axes) if args.axes else defaults.axes,
@@ -137,11 +134,11 @@ def sensitivity_command(args: argparse.Namespace) -> int:
                         else defaults.frequencies_hz),
         amplitude_m=args.amplitude_m, amb_model=args.amb_model, backend=args.backend,
         omega_inner_rad_s=args.omega_inner_rad_s)
-    out = args.out or Path("out") / f"{scenario.info.name}_sensitivity"
-    found = sensitivity(scenario_file, out, settings, model_only=args.model_only,
+    found = sensitivity(args.scenario, args.out, settings, model_only=args.model_only,
                         workers=args.workers, scheduler=args.scheduler,
                         progress=not args.no_progress, force=args.force)
     print_table(found.summary)
+    out = found.out_dir
     if found.set_aside is not None:
         from scenarios.runs.results_folder import set_aside_note
 
